@@ -1,0 +1,168 @@
+//! `twmr`: the command line of twmr-sim. Parses arguments and calls the library; no physics
+//! or control here.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+
+use twmr_sim::runner::{RunOptions, load_robot, run_scene};
+use twmr_sim::scene::Scene;
+
+/// Simulate a three-wheeled mobile robot with wheel slip in contact physics (Rapier), driven by
+/// the backstepping + sliding-mode controller of Dinh et al., recorded for the Rerun viewer.
+#[derive(Parser)]
+#[command(name = "twmr", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one scene; write <out>/<scene>.rrd, .csv and .summary.json.
+    Run {
+        /// The scene file (TOML), e.g. scenes/circle.toml.
+        scene: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a scene value, e.g. --set ground.mu=0.2 --set limiter.mode=traction.
+        /// The value is TOML (0.2, true, "paper", [1, 2]); a bare word is taken as a string.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Write no .rrd recording.
+        #[arg(long)]
+        no_rrd: bool,
+        /// Write no .csv table.
+        #[arg(long)]
+        no_csv: bool,
+        /// Stream the recording to a running Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy),
+        /// besides the .rrd file unless --no-rrd.
+        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+        connect: Option<String>,
+        /// Start a Rerun viewer (the `rerun` program on PATH) and stream to it.
+        #[arg(long)]
+        spawn: bool,
+        /// Print the summary JSON to stdout at the end.
+        #[arg(long)]
+        print_summary: bool,
+    },
+    /// Measure steps per second: raw Rapier stepping, the closed loop, and the closed loop with
+    /// recording at the scene's record rate.
+    Bench {
+        /// The scene to measure.
+        #[arg(default_value = "scenes/circle_on_path.toml")]
+        scene: PathBuf,
+        /// Override a scene value (as for `run`), e.g. --set duration=60.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Repetitions of each measurement; the best is reported.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Run {
+            scene,
+            out,
+            overrides,
+            no_rrd,
+            no_csv,
+            connect,
+            spawn,
+            print_summary,
+        } => {
+            let scene = Scene::load(&scene, &overrides)?;
+            let model = load_robot(&scene)?;
+            for w in &model.warnings {
+                eprintln!("warning: {}: {w}", model.urdf_path.display());
+            }
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+                .context("cannot install the Ctrl-C handler")?;
+            let options = RunOptions {
+                out_dir: out,
+                rrd: !no_rrd,
+                connect,
+                spawn,
+                csv: !no_csv,
+                progress: true,
+            };
+            let report = run_scene(&scene, &model, &options, &interrupt)?;
+            let s = &report.summary;
+            let m = &s.metrics;
+            eprintln!(
+                "{}: {} after {:.2} s simulated; RMSE {:.4} m, max error {:.3} m, final error {:.4} m; slip time R/L {:.2}/{:.2} s",
+                s.scene_name,
+                s.status.name(),
+                m.duration,
+                m.rmse_position,
+                m.max_position_error,
+                m.final_position_error,
+                m.slip_time[0],
+                m.slip_time[1],
+            );
+            for p in [&report.rrd_path, &report.csv_path].into_iter().flatten() {
+                eprintln!("wrote {}", p.display());
+            }
+            eprintln!("wrote {}", report.summary_path.display());
+            if print_summary {
+                println!("{}", serde_json::to_string_pretty(s)?);
+            }
+            Ok(match s.status {
+                twmr_sim::sim::Status::Interrupted => ExitCode::from(130),
+                _ => ExitCode::SUCCESS,
+            })
+        }
+        Command::Bench {
+            scene,
+            overrides,
+            repeat,
+        } => {
+            let scene = Scene::load(&scene, &overrides)?;
+            let model = load_robot(&scene)?;
+            let results = twmr_sim::bench::bench(&scene, &model, repeat)?;
+            println!(
+                "scene {} · {} s at dt = {} s ({} steps), {} substeps, record {} Hz",
+                scene.name,
+                scene.duration,
+                scene.physics.dt,
+                scene.total_steps(),
+                scene.physics.substeps,
+                scene.record.rate
+            );
+            let base = results[0].steps_per_second;
+            let mut prev = base;
+            for r in &results {
+                println!(
+                    "{:<45} {:>10.0} steps/s  ({:.3} s; cost vs previous {:+.1} %, vs raw {:+.1} %)",
+                    r.name,
+                    r.steps_per_second,
+                    r.seconds,
+                    (prev / r.steps_per_second - 1.0) * 100.0,
+                    (base / r.steps_per_second - 1.0) * 100.0,
+                );
+                prev = r.steps_per_second;
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

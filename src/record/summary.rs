@@ -1,0 +1,118 @@
+//! The run's summary (`<scene>.summary.json`): status, figures of merit with their
+//! definitions, and the scene as resolved (all defaults filled in).
+
+use std::path::Path;
+
+use anyhow::Context;
+use serde::Serialize;
+
+use crate::metrics::Metrics;
+use crate::robot::RobotModel;
+use crate::scene::Scene;
+use crate::sim::Status;
+
+/// What the robot model resolved to, for the record.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobotFigures {
+    /// Total mass (kg).
+    pub mass: f64,
+    /// Wheel radius R (m).
+    pub wheel_radius: f64,
+    /// Half track a (m).
+    pub half_track: f64,
+    /// COM relative to Q in the chassis frame (m).
+    pub com_offset: [f64; 3],
+    /// Yaw inertia about Q (kg·m²).
+    pub yaw_inertia_about_q: f64,
+    /// Wheel spin inertia I_wy (kg·m²).
+    pub wheel_spin_inertia: f64,
+    /// Static normal loads right, left, caster (N).
+    pub static_normal_loads: [f64; 3],
+    /// Warnings raised loading the URDF.
+    pub warnings: Vec<String>,
+}
+
+impl RobotFigures {
+    /// The figures of a model.
+    pub fn new(model: &RobotModel, gravity: f64) -> Self {
+        let d = model.com_offset();
+        RobotFigures {
+            mass: model.mass(),
+            wheel_radius: model.wheel_radius(),
+            half_track: model.half_track(),
+            com_offset: [d.x, d.y, d.z],
+            yaw_inertia_about_q: model.yaw_inertia_about_q(),
+            wheel_spin_inertia: model.wheels[0].spin_inertia,
+            static_normal_loads: model.static_normal_loads(gravity),
+            warnings: model.warnings.clone(),
+        }
+    }
+}
+
+/// The summary of one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene_name: String,
+    /// How the run ended.
+    #[serde(flatten)]
+    pub status: Status,
+    /// Physics steps taken.
+    pub steps: usize,
+    /// How the figures below are defined.
+    pub definitions: Definitions,
+    /// Figures of merit.
+    pub metrics: Metrics,
+    /// The robot as loaded.
+    pub robot: RobotFigures,
+    /// The scene with every default filled in.
+    pub scene: Scene,
+}
+
+/// Definitions of the summary's figures, written into the file beside them.
+#[derive(Debug, Clone, Serialize)]
+pub struct Definitions {
+    /// RMSE.
+    pub rmse_position: &'static str,
+    /// Slip.
+    pub slipping: String,
+    /// Energy.
+    pub energy: &'static str,
+}
+
+impl Summary {
+    /// Assembles a summary.
+    pub fn new(
+        scene: &Scene,
+        model: &RobotModel,
+        status: Status,
+        steps: usize,
+        metrics: Metrics,
+    ) -> Self {
+        Summary {
+            scene_name: scene.name.clone(),
+            status,
+            steps,
+            definitions: Definitions {
+                rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)",
+                slipping: format!(
+                    "a wheel slips while in contact with |slip velocity| = sqrt(s_x^2 + s_y^2) > {} m/s",
+                    scene.physics.slip_threshold
+                ),
+                energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt",
+            },
+            metrics,
+            robot: RobotFigures::new(model, scene.physics.gravity),
+            scene: scene.clone(),
+        }
+    }
+
+    /// Writes the summary as pretty JSON, atomically (a partial file never stands).
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        let tmp = path.with_extension("json.partial");
+        let text = serde_json::to_string_pretty(self)?;
+        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
+    }
+}

@@ -1,0 +1,145 @@
+//! The friction map of the ground: a base μ with rectangular patches of their own μ.
+//!
+//! One description serves the physics (which turns it into non-overlapping ground colliders,
+//! each with its μ), the torque limiter (which may assume the μ under each wheel) and the
+//! recording (which colours the ground by μ).
+
+use crate::scene::GroundSpec;
+
+/// An axis-aligned rectangle of the ground with one friction coefficient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    /// Lower corner (x, y) (m).
+    pub min: [f64; 2],
+    /// Upper corner (x, y) (m).
+    pub max: [f64; 2],
+    /// Coulomb friction coefficient.
+    pub mu: f64,
+}
+
+/// μ as a function of position on the ground.
+#[derive(Debug, Clone)]
+pub struct SurfaceMap {
+    /// μ outside every patch.
+    pub base_mu: f64,
+    /// Half the side of the square ground (m).
+    pub half_size: f64,
+    /// Patches in scene order; a later one wins where they overlap.
+    pub patches: Vec<Cell>,
+}
+
+impl SurfaceMap {
+    /// The map of a scene's ground.
+    pub fn new(ground: &GroundSpec) -> Self {
+        SurfaceMap {
+            base_mu: ground.mu,
+            half_size: ground.half_size,
+            patches: ground
+                .patches
+                .iter()
+                .map(|p| Cell {
+                    min: p.min,
+                    max: p.max,
+                    mu: p.mu,
+                })
+                .collect(),
+        }
+    }
+
+    /// μ at (x, y).
+    pub fn mu_at(&self, x: f64, y: f64) -> f64 {
+        self.patches
+            .iter()
+            .rev()
+            .find(|c| x >= c.min[0] && x < c.max[0] && y >= c.min[1] && y < c.max[1])
+            .map_or(self.base_mu, |c| c.mu)
+    }
+
+    /// Whether (x, y) is on the ground at all.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        x.abs() <= self.half_size && y.abs() <= self.half_size
+    }
+
+    /// Non-overlapping cells covering the whole ground, each with one μ: the grid made by all
+    /// patch edges, with equal-μ neighbours along x merged.
+    pub fn cells(&self) -> Vec<Cell> {
+        let h = self.half_size;
+        let clip = |v: f64| v.clamp(-h, h);
+        let mut xs = vec![-h, h];
+        let mut ys = vec![-h, h];
+        for p in &self.patches {
+            xs.extend([clip(p.min[0]), clip(p.max[0])]);
+            ys.extend([clip(p.min[1]), clip(p.max[1])]);
+        }
+        for v in [&mut xs, &mut ys] {
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+        }
+        let mut cells = Vec::new();
+        for j in 0..ys.len() - 1 {
+            let (y0, y1) = (ys[j], ys[j + 1]);
+            let mut run: Option<Cell> = None;
+            for i in 0..xs.len() - 1 {
+                let (x0, x1) = (xs[i], xs[i + 1]);
+                let mu = self.mu_at((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                match &mut run {
+                    Some(c) if c.mu == mu => c.max[0] = x1,
+                    _ => {
+                        if let Some(c) = run.take() {
+                            cells.push(c);
+                        }
+                        run = Some(Cell {
+                            min: [x0, y0],
+                            max: [x1, y1],
+                            mu,
+                        });
+                    }
+                }
+            }
+            cells.extend(run);
+        }
+        cells
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::PatchSpec;
+
+    #[test]
+    fn cells_tile_the_ground_and_carry_the_patch_mu() {
+        let map = SurfaceMap::new(&GroundSpec {
+            mu: 0.7,
+            half_size: 10.0,
+            patches: vec![
+                PatchSpec {
+                    min: [0.0, -1.0],
+                    max: [4.0, 1.0],
+                    mu: 0.1,
+                },
+                PatchSpec {
+                    min: [2.0, 0.0],
+                    max: [20.0, 3.0],
+                    mu: 0.3,
+                },
+            ],
+        });
+        let cells = map.cells();
+        let area: f64 = cells
+            .iter()
+            .map(|c| (c.max[0] - c.min[0]) * (c.max[1] - c.min[1]))
+            .sum();
+        assert!(
+            (area - 400.0).abs() < 1e-9,
+            "cells cover {area} m², not 400"
+        );
+        for c in &cells {
+            let centre = [(c.min[0] + c.max[0]) / 2.0, (c.min[1] + c.max[1]) / 2.0];
+            assert_eq!(c.mu, map.mu_at(centre[0], centre[1]));
+        }
+        assert_eq!(map.mu_at(1.0, 0.5), 0.1);
+        assert_eq!(map.mu_at(3.0, 0.5), 0.3, "the later patch wins");
+        assert_eq!(map.mu_at(-5.0, 5.0), 0.7);
+    }
+}

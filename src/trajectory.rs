@@ -1,0 +1,220 @@
+//! Reference trajectories with analytic derivatives.
+//!
+//! Every trajectory is a planar curve p(t) = (x(t), y(t)) with closed-form derivatives up to
+//! the third. From them (paper eq. 20): v_r = |ṗ|, θ_r = atan2(ẏ, ẋ),
+//! ω_r = (ẋÿ − ẏẍ)/v_r², v̇_r = (ẋẍ + ẏÿ)/v_r, and
+//! ω̇_r = (ẋ y⃛ − ẏ x⃛)/v_r² − 2 ω_r v̇_r / v_r.
+
+use crate::scene::TrajectorySpec;
+
+/// The reference at one instant.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Reference {
+    /// m.
+    pub x: f64,
+    /// m.
+    pub y: f64,
+    /// Heading (rad), continuous in time (not wrapped).
+    pub theta: f64,
+    /// m/s.
+    pub v: f64,
+    /// rad/s.
+    pub omega: f64,
+    /// m/s².
+    pub v_dot: f64,
+    /// rad/s².
+    pub omega_dot: f64,
+}
+
+/// A reference trajectory.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    spec: TrajectorySpec,
+}
+
+/// Position and its first three time derivatives, each (x, y).
+type Jet = [[f64; 2]; 4];
+
+impl Trajectory {
+    /// The trajectory of a scene.
+    pub fn new(spec: &TrajectorySpec) -> Self {
+        Trajectory { spec: spec.clone() }
+    }
+
+    fn jet(&self, t: f64) -> Jet {
+        match self.spec {
+            TrajectorySpec::Circle {
+                center,
+                radius,
+                omega,
+                phase,
+            } => {
+                let a = omega * t + phase;
+                let (s, c) = a.sin_cos();
+                let r = radius;
+                let w = omega;
+                [
+                    [center[0] + r * c, center[1] + r * s],
+                    [-r * w * s, r * w * c],
+                    [-r * w * w * c, -r * w * w * s],
+                    [r * w * w * w * s, -r * w * w * w * c],
+                ]
+            }
+            TrajectorySpec::Spiral { r0, growth, omega } => {
+                // x = ρ cos(ωt), y = ρ sin(ωt), ρ = r0 + g t, ρ' = g, ρ'' = 0.
+                let rho = r0 + growth * t;
+                let g = growth;
+                let w = omega;
+                let (s, c) = (w * t).sin_cos();
+                [
+                    [rho * c, rho * s],
+                    [g * c - rho * w * s, g * s + rho * w * c],
+                    [
+                        -2.0 * g * w * s - rho * w * w * c,
+                        2.0 * g * w * c - rho * w * w * s,
+                    ],
+                    [
+                        -3.0 * g * w * w * c + rho * w * w * w * s,
+                        -3.0 * g * w * w * s - rho * w * w * w * c,
+                    ],
+                ]
+            }
+            TrajectorySpec::Lissajous {
+                center,
+                amplitude,
+                omega,
+            } => {
+                let [ax, ay] = amplitude;
+                let [wx, wy] = omega;
+                let (sx, cx) = (wx * t).sin_cos();
+                let (sy, cy) = (wy * t).sin_cos();
+                [
+                    [center[0] + ax * cx, center[1] + ay * sy],
+                    [-ax * wx * sx, ay * wy * cy],
+                    [-ax * wx * wx * cx, -ay * wy * wy * sy],
+                    [ax * wx * wx * wx * sx, -ay * wy * wy * wy * cy],
+                ]
+            }
+            TrajectorySpec::Line {
+                start,
+                heading,
+                speed,
+            } => {
+                let (s, c) = heading.sin_cos();
+                [
+                    [start[0] + speed * t * c, start[1] + speed * t * s],
+                    [speed * c, speed * s],
+                    [0.0, 0.0],
+                    [0.0, 0.0],
+                ]
+            }
+        }
+    }
+
+    /// The reference at time t. `previous_theta` (the heading at the previous call, if any)
+    /// keeps θ_r continuous across ±π.
+    pub fn sample(&self, t: f64, previous_theta: Option<f64>) -> Reference {
+        let [p, d1, d2, d3] = self.jet(t);
+        let v = d1[0].hypot(d1[1]);
+        let mut theta = d1[1].atan2(d1[0]);
+        if let Some(prev) = previous_theta {
+            theta = prev + wrap_angle(theta - prev);
+        }
+        let (omega, v_dot, omega_dot) = if v > 1e-9 {
+            let cross12 = d1[0] * d2[1] - d1[1] * d2[0];
+            let dot12 = d1[0] * d2[0] + d1[1] * d2[1];
+            let cross13 = d1[0] * d3[1] - d1[1] * d3[0];
+            let omega = cross12 / (v * v);
+            let v_dot = dot12 / v;
+            (omega, v_dot, cross13 / (v * v) - 2.0 * omega * v_dot / v)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Reference {
+            x: p[0],
+            y: p[1],
+            theta,
+            v,
+            omega,
+            v_dot,
+            omega_dot,
+        }
+    }
+
+    /// Points along the path from t = 0 to `duration`, for drawing.
+    pub fn polyline(&self, duration: f64, points: usize) -> Vec<[f64; 2]> {
+        let n = points.max(2);
+        (0..n)
+            .map(|i| {
+                let p = self.jet(duration * i as f64 / (n - 1) as f64)[0];
+                [p[0], p[1]]
+            })
+            .collect()
+    }
+}
+
+/// Wraps an angle to (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let mut a = a % std::f64::consts::TAU;
+    if a > std::f64::consts::PI {
+        a -= std::f64::consts::TAU;
+    } else if a <= -std::f64::consts::PI {
+        a += std::f64::consts::TAU;
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check_derivatives(spec: TrajectorySpec) {
+        let traj = Trajectory::new(&spec);
+        let h = 1e-5;
+        for &t in &[0.3, 7.0, 41.0] {
+            let r = traj.sample(t, None);
+            let rp = traj.sample(t + h, Some(r.theta));
+            let rm = traj.sample(t - h, Some(r.theta));
+            let fd = |a: f64, b: f64| (a - b) / (2.0 * h);
+            assert!((fd(rp.x, rm.x) - r.v * r.theta.cos()).abs() < 1e-6);
+            assert!((fd(rp.y, rm.y) - r.v * r.theta.sin()).abs() < 1e-6);
+            assert!((fd(rp.theta, rm.theta) - r.omega).abs() < 1e-6);
+            assert!((fd(rp.v, rm.v) - r.v_dot).abs() < 1e-6);
+            assert!((fd(rp.omega, rm.omega) - r.omega_dot).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn analytic_derivatives_match_finite_differences() {
+        check_derivatives(TrajectorySpec::Circle {
+            center: [0.0, 0.0],
+            radius: 10.0,
+            omega: 0.1,
+            phase: 0.0,
+        });
+        check_derivatives(TrajectorySpec::Spiral {
+            r0: 1.5,
+            growth: 0.05,
+            omega: 0.1,
+        });
+        check_derivatives(TrajectorySpec::Lissajous {
+            center: [1.0, 0.0],
+            amplitude: [10.0, 5.0],
+            omega: [2.0 * 3.14 / 105.0, 4.0 * 3.14 / 105.0],
+        });
+    }
+
+    #[test]
+    fn circle_reference_speed_is_radius_times_omega() {
+        let traj = Trajectory::new(&TrajectorySpec::Circle {
+            center: [0.0, 0.0],
+            radius: 10.0,
+            omega: 0.1,
+            phase: 0.0,
+        });
+        let r = traj.sample(3.0, None);
+        assert!((r.v - 1.0).abs() < 1e-12);
+        assert!((r.omega - 0.1).abs() < 1e-12);
+        assert!(r.v_dot.abs() < 1e-12 && r.omega_dot.abs() < 1e-12);
+    }
+}

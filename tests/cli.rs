@@ -1,0 +1,221 @@
+//! The `twmr` command line as a user meets it: outputs, determinism, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn twmr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(args)
+        .output()
+        .expect("twmr runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn same_scene_twice_gives_bit_identical_csv() {
+    let mut csvs = Vec::new();
+    for k in 0..2 {
+        let dir = temp_dir(&format!("det{k}"));
+        let out = twmr(&[
+            "run",
+            "scenes/circle.toml",
+            "--set",
+            "duration=8",
+            "--no-rrd",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        csvs.push(std::fs::read(dir.join("circle.csv")).unwrap());
+    }
+    assert!(csvs[0].len() > 10_000, "csv of {} bytes", csvs[0].len());
+    assert!(csvs[0] == csvs[1], "the two CSVs differ");
+}
+
+#[test]
+fn run_writes_csv_with_units_and_a_summary() {
+    let dir = temp_dir("outputs");
+    let out = twmr(&[
+        "run",
+        "scenes/infinity.toml",
+        "--set",
+        "duration=3",
+        "--set",
+        "record.rate=100",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("infinity.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for col in [
+        "t [s]",
+        "x [m]",
+        "e_dist [m]",
+        "normal_force_right [N]",
+        "slip_ratio_left [1]",
+    ] {
+        assert!(header.contains(&col), "no column {col} in {header:?}");
+    }
+    let rows: Vec<&str> = lines.collect();
+    // 3 s at 100 Hz: samples at 0, 0.01, …, 3.00.
+    assert_eq!(rows.len(), 301);
+    let t_last: f64 = rows
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((t_last - 3.0).abs() < 1e-9, "last sample at {t_last} s");
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("infinity.summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "completed");
+    assert!(summary["metrics"]["rmse_position"].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["scene"]["ground"]["mu"], 0.7);
+    assert_eq!(
+        summary["scene"]["physics"]["dt"], 0.001,
+        "defaults filled in"
+    );
+    assert!(dir.join("infinity.rrd").metadata().unwrap().len() > 1000);
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A bad scene: a one-line error naming the file and the key, a non-zero exit, no panic, no
+/// output left behind.
+fn rejects(scene: &Path, overrides: &[&str], must_mention: &[&str]) {
+    let out_dir = scene.parent().unwrap().join("out");
+    let mut args = vec![
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ];
+    for o in overrides {
+        args.extend(["--set", o]);
+    }
+    let out = twmr(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "accepted: {args:?}");
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "not one line: {stderr}"
+    );
+    for m in must_mention {
+        assert!(stderr.contains(m), "error does not mention `{m}`: {stderr}");
+    }
+    let left: Vec<_> = std::fs::read_dir(&out_dir)
+        .map(|d| d.filter_map(|e| e.ok()).map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "output left behind: {left:?}");
+}
+
+const GOOD: &str = r#"
+duration = 1.0
+[robot]
+urdf = "URDF"
+[trajectory]
+type = "circle"
+center = [0.0, 0.0]
+radius = 10.0
+omega = 0.1
+"#;
+
+fn good(dir: &Path) -> String {
+    let urdf = std::fs::canonicalize("robots/twmr.urdf").unwrap();
+    let _ = dir;
+    GOOD.replace("URDF", urdf.to_str().unwrap())
+}
+
+#[test]
+fn bad_scenes_are_rejected_with_file_and_key() {
+    let dir = temp_dir("bad");
+    let ok = write(&dir, "ok.toml", &good(&dir));
+    // Sanity: the base scene is accepted.
+    let out = twmr(&[
+        "run",
+        ok.to_str().unwrap(),
+        "--no-rrd",
+        "--no-csv",
+        "--out",
+        dir.join("ok_out").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    let unknown = write(
+        &dir,
+        "unknown.toml",
+        &(good(&dir) + "\n[ground]\nmuu = 0.3\n"),
+    );
+    rejects(&unknown, &[], &["unknown.toml", "ground", "muu"]);
+    let wrong_type = write(
+        &dir,
+        "wrong_type.toml",
+        &(good(&dir) + "\n[ground]\nmu = \"high\"\n"),
+    );
+    rejects(&wrong_type, &[], &["wrong_type.toml", "ground.mu"]);
+    rejects(&ok, &["ground.mu=-0.1"], &["ok.toml", "ground.mu", "-0.1"]);
+    rejects(&ok, &["ground.mu=nan"], &["ok.toml", "ground.mu", "NaN"]);
+    rejects(&ok, &["physics.dt=0"], &["ok.toml", "physics.dt"]);
+    rejects(&ok, &["physics.dt=-0.001"], &["ok.toml", "physics.dt"]);
+    rejects(&ok, &["robot.urdf=\"missing.urdf\""], &["missing.urdf"]);
+    rejects(
+        &ok,
+        &["robot.wheel_left_joint=\"left_wheel_hinge\""],
+        &["twmr.urdf", "left_wheel_hinge", "robot.wheel_left_joint"],
+    );
+    rejects(&ok, &["nonsense"], &["ok.toml", "key=value"]);
+    let broken = write(&dir, "broken.toml", "duration = [1.0\n");
+    rejects(&broken, &[], &["broken.toml"]);
+    rejects(&dir.join("absent.toml"), &[], &["absent.toml"]);
+}
+
+#[test]
+fn help_describes_every_option() {
+    let out = twmr(&["run", "--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    for opt in [
+        "--out",
+        "--set",
+        "--no-rrd",
+        "--no-csv",
+        "--connect",
+        "--spawn",
+        "--print-summary",
+    ] {
+        assert!(help.contains(opt), "run --help lacks {opt}");
+    }
+    let out = twmr(&["--help"]);
+    let help = String::from_utf8_lossy(&out.stdout);
+    assert!(help.contains("run") && help.contains("bench"));
+}

@@ -1,0 +1,63 @@
+//! The controller in closed loop with the contact physics.
+
+use std::path::Path;
+
+use twmr_sim::robot::RobotModel;
+use twmr_sim::scene::Scene;
+use twmr_sim::sim::{Simulation, Status};
+
+fn run(scene_file: &str, overrides: &[&str]) -> Simulation {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load(Path::new(scene_file), &o).expect("scene loads");
+    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).expect("robot loads");
+    let mut sim = Simulation::new(&scene, &model);
+    while sim.step().is_some() {}
+    sim
+}
+
+#[test]
+fn tracks_the_circle_within_5_mm_rms_when_started_on_it() {
+    let sim = run("scenes/circle_on_path.toml", &["ground.mu=0.7"]);
+    assert_eq!(sim.status(), Some(&Status::Completed));
+    let m = sim.metrics();
+    assert!(m.duration > 62.0, "one lap: {:.2} s", m.duration);
+    assert!(
+        m.rmse_position < 0.005,
+        "RMS position error {:.5} m over one lap (max {:.5} m)",
+        m.rmse_position,
+        m.max_position_error
+    );
+}
+
+fn converges(scene_file: &str) {
+    let sim = run(scene_file, &[]);
+    let m = sim.metrics();
+    assert_eq!(
+        sim.status(),
+        Some(&Status::Completed),
+        "{scene_file}: {:?} at {:.2} s",
+        sim.status(),
+        m.duration
+    );
+    assert!(
+        m.final_position_error < 0.1,
+        "{scene_file}: final position error {:.4} m (RMSE {:.3} m)",
+        m.final_position_error,
+        m.rmse_position
+    );
+}
+
+#[test]
+fn paper_circle_converges_without_tipping() {
+    converges("scenes/circle.toml");
+}
+
+#[test]
+fn paper_spiral_converges_without_tipping() {
+    converges("scenes/spiral.toml");
+}
+
+#[test]
+fn paper_figure_eight_converges_without_tipping() {
+    converges("scenes/infinity.toml");
+}
