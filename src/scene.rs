@@ -248,6 +248,10 @@ pub struct ControllerSpec {
     pub alpha_max: f64,
     /// Velocity-loop law.
     pub velocity_law: VelocityLaw,
+    /// Add the COM-offset terms (−m d ω² to F₁, m d v ω to τ₂) that the paper drops by
+    /// assuming the COM at Q (eq. 16–17). Our robot's COM is 4.35 cm behind the axle: without
+    /// them the paper law holds a steady 2.9 cm offset on the 10 m circle.
+    pub com_compensation: bool,
     /// Paper law: gain on E_v (N per m/s).
     pub k_a: f64,
     /// Paper law: gain on E_ω (N·m per rad/s).
@@ -275,6 +279,7 @@ impl Default for ControllerSpec {
             omega_max: 1.5,
             alpha_max: 3.0,
             velocity_law: VelocityLaw::Paper,
+            com_compensation: true,
             k_a: 50.0,
             k_b: 1.5,
             smc_lambda: 5.0,
@@ -344,6 +349,11 @@ pub struct PhysicsSpec {
     pub dt: f64,
     /// Rapier solver substeps per step (`num_solver_iterations`).
     pub substeps: usize,
+    /// Rapier's warm-start coefficient (0..1): how much of the previous step's contact impulses
+    /// seeds the solver. 0 by default: with warm-starting, the two wheels' static friction and the
+    /// axle joints ratchet up an internal lateral squeeze (measured at rest with 4 substeps:
+    /// ±15 N per wheel at warmstart 1, ±0.04 N at 0, against μN = 28 N).
+    pub warmstart: f64,
     /// Gravitational acceleration (m/s², pointing down −z).
     pub gravity: f64,
     /// Roll or pitch of the chassis beyond which the robot has tipped over (deg).
@@ -359,6 +369,7 @@ impl Default for PhysicsSpec {
         PhysicsSpec {
             dt: 0.001,
             substeps: 4,
+            warmstart: 0.0,
             gravity: 9.81,
             tip_angle_deg: 30.0,
             lift_off_time: 0.5,
@@ -623,6 +634,13 @@ impl Scene {
             ));
         }
         positive("physics.gravity", p.gravity, "(m/s²)")?;
+        if !(0.0..=1.0).contains(&p.warmstart) {
+            return Err(SceneError::at(
+                file,
+                "physics.warmstart",
+                format!("got {}, expected a coefficient in [0, 1]", p.warmstart),
+            ));
+        }
         positive("physics.tip_angle_deg", p.tip_angle_deg, "(deg)")?;
         positive("physics.lift_off_time", p.lift_off_time, "(s)")?;
         positive("physics.slip_threshold", p.slip_threshold, "(m/s)")?;

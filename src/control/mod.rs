@@ -91,6 +91,11 @@ impl Controller {
                 yaw_inertia: model.effective_yaw_inertia(),
                 wheel_radius: model.wheel_radius(),
                 half_track: model.half_track(),
+                mass_times_com_offset: if c.com_compensation {
+                    model.mass() * model.com_offset().dot(&model.forward_in_chassis)
+                } else {
+                    0.0
+                },
             },
             limiter_mode: scene.limiter.mode,
             normal_source: scene.limiter.normal_force,

@@ -14,6 +14,19 @@ pub struct Plant {
     pub wheel_radius: f64,
     /// Half track a (m).
     pub half_track: f64,
+    /// m·d: robot mass times the COM's offset ahead of Q along the heading (kg·m); 0 turns the
+    /// COM-offset terms off (the paper's assumption, eq. 16–17: V̂ = 0).
+    pub mass_times_com_offset: f64,
+}
+
+/// The velocity-dependent forces of the model with the COM a distance d ahead of Q
+/// (eq. 16's V̂(q, q̇)η, which the paper sets to zero by putting the COM at Q):
+///   m (v̇ − d ω²) = F₁,   I_Q ω̇ + m d v ω = τ₂.
+/// A robot with its COM behind the axle (d < 0) needs τ₂ = m d v ω to turn steadily; returns
+/// (−m d ω², m d v ω), the terms a computed-torque law adds to F₁ and τ₂.
+pub fn com_offset_terms(plant: &Plant, v: f64, omega: f64) -> (f64, f64) {
+    let md = plant.mass_times_com_offset;
+    (-md * omega * omega, md * v * omega)
 }
 
 /// The law of the velocity loop.
@@ -77,6 +90,7 @@ impl VelocityLoop {
     ) -> WheelEffort {
         let e_v = command.v - measured_v;
         let e_omega = command.omega - measured_omega;
+        let (bias_force, bias_moment) = com_offset_terms(plant, measured_v, measured_omega);
         let (force, moment) = match self {
             VelocityLoop::Paper { k_a, k_b } => (
                 plant.mass * command.v_dot + *k_a * e_v,
@@ -101,6 +115,8 @@ impl VelocityLoop {
                 )
             }
         };
+        let force = force + bias_force;
+        let moment = moment + bias_moment;
         WheelEffort {
             e_v,
             e_omega,
@@ -134,6 +150,7 @@ mod tests {
             yaw_inertia: 0.2,
             wheel_radius: 0.0635,
             half_track: 0.1,
+            mass_times_com_offset: 0.0,
         };
         let [tr, tl] = split_torque(&p, 12.0, -0.7);
         assert!(((tr + tl) / p.wheel_radius - 12.0).abs() < 1e-12);

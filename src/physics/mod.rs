@@ -73,6 +73,9 @@ pub struct Measurement {
     pub caster_normal_force: f64,
 }
 
+/// Height of the ground's top face (m).
+const GROUND_TOP: f32 = 0.0;
+
 /// Slip-ratio denominator floor ε (m/s), so a wheel at rest has κ = 0.
 pub const SLIP_RATIO_EPSILON: f64 = 1e-3;
 
@@ -166,6 +169,7 @@ impl World {
         // One Coulomb cone per contact point, with real tangent impulses (the default
         // `Simplified` model solves one per manifold and reports none).
         params.friction_model = FrictionModel::Coulomb;
+        params.warmstart_coefficient = scene.physics.warmstart as f32;
 
         let surface = SurfaceMap::new(&scene.ground);
         // The ground: non-overlapping fixed cuboids with their top face at z = 0, each with its
@@ -177,7 +181,7 @@ impl World {
             let centre = Vec3::new(
                 ((cell.min[0] + cell.max[0]) / 2.0) as f32,
                 ((cell.min[1] + cell.max[1]) / 2.0) as f32,
-                -GROUND_HALF_THICKNESS,
+                GROUND_TOP - GROUND_HALF_THICKNESS,
             );
             physics.insert_collider(
                 ColliderBuilder::cuboid(hx as f32, hy as f32, GROUND_HALF_THICKNESS)
@@ -401,7 +405,7 @@ impl World {
 
     /// Sum of contact forces on a collider from every other collider that is not part of the
     /// robot (the ground), world frame, and whether any contact is active.
-    fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
+    pub fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
         let inv_dt = 1.0 / self.physics.integration_parameters.dt;
         let mut force = Vec3::ZERO;
         let mut touching = false;
@@ -458,8 +462,11 @@ impl World {
             let centre = body.translation();
             let axis = body.rotation() * w.drive_axis_in_body;
             let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
-            // Flat ground: the contact point lies R below the wheel centre.
-            let contact = centre - Vec3::Z * w.radius as f32;
+            // Flat ground (top face at z = 0): the contact point lies below the wheel centre,
+            // on the ground surface while the wheel presses into it (contacts are soft: the
+            // wheel sinks a fraction of a millimetre, and its rolling radius with it).
+            let bottom = centre.z - w.radius as f32;
+            let contact = Vec3::new(centre.x, centre.y, bottom.max(GROUND_TOP));
             let v_c = body.velocity_at_point(contact);
             let slip_long = -(v_c.dot(heading)) as f64;
             let slip_lat = v_c.dot(axle) as f64;
