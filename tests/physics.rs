@@ -16,6 +16,10 @@ fn robot(scene: &Scene) -> RobotModel {
     RobotModel::load(&scene.robot, &scene.robot.urdf).expect("robot loads")
 }
 
+/// NOTE: the block's rotations are locked. Free, Rapier's per-contact friction (solved with the
+/// contact's full, anisotropic effective mass) tilts the four corner forces off the sliding
+/// direction, the block yaws, and it decelerates at 0.936 μg (measured: −6.4 % at every μ).
+/// Locked, the friction law itself is isolated.
 #[test]
 fn block_decelerates_at_mu_g() {
     for mu in [0.2, 0.5, 0.8] {
@@ -28,6 +32,7 @@ fn block_decelerates_at_mu_g() {
         let block = rapier.insert_body(
             RigidBodyBuilder::dynamic()
                 .translation(Vec3::new(20.0, 20.0, half))
+                .lock_rotations()
                 .can_sleep(false),
         );
         rapier.insert_collider(
@@ -102,29 +107,80 @@ fn robot_at_rest_carries_its_weight_as_statics_predicts() {
     }
 }
 
-#[test]
-fn equal_small_torques_drive_straight_without_slip() {
+/// Equal torques, heading drift and slip ratio over `seconds`; returns (drift °, max |κ|,
+/// distance m, yaw rates and distances sampled every 0.1 s).
+fn drive(torque: f64, seconds: f64) -> (f64, f64, f64, Vec<(f64, f64)>) {
     let s = scene(&["ground.mu=0.7"]);
     let model = robot(&s);
     let mut world = World::new(&model, &s);
     settle(&mut world, 0.5);
     let start = world.measure();
-    let steps = (5.0 / world.dt()).round() as usize;
+    let steps = (seconds / world.dt()).round() as usize;
     let mut max_kappa: f64 = 0.0;
-    for _ in 0..steps {
-        world.step([0.1, 0.1]);
+    let mut trace = Vec::new();
+    for k in 0..steps {
+        world.step([torque, torque]);
         let m = world.measure();
         for w in &m.wheels {
             max_kappa = max_kappa.max(w.slip_ratio.abs());
+        }
+        if k % 100 == 0 {
+            trace.push(((m.x - start.x).hypot(m.y - start.y), m.omega));
         }
     }
     let end = world.measure();
     let drift = (end.theta - start.theta).abs().to_degrees();
     let travelled = (end.x - start.x).hypot(end.y - start.y);
-    assert!(travelled > 1.0, "only {travelled:.3} m travelled");
+    (drift, max_kappa, travelled, trace)
+}
+
+#[test]
+fn equal_small_torques_drive_straight_without_slip() {
+    // Backward: the caster leads and the COM (behind the axle) trails: directionally stable.
+    let (drift, max_kappa, travelled, _) = drive(-0.1, 5.0);
+    assert!(travelled > 2.0, "only {travelled:.3} m travelled");
     assert!(
         drift < 0.5,
         "heading drifted {drift:.3}° over {travelled:.2} m"
+    );
+    assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.5}");
+}
+
+#[test]
+fn forward_drive_on_free_torques_is_unstable_at_the_rate_the_com_offset_predicts() {
+    // Forward, a COM a distance d behind the axle makes the yaw mode unstable under equal
+    // torques (a cart pushed from the front): with the wheels rolling and the caster
+    // frictionless, (I_Q + 2 I_w a²/R²) ω̇ = m|d| v ω, so ω grows as exp(λ s) with the
+    // distance s, λ = m|d| / (I_Q + 2 I_w a²/R²) per metre. The physics must show that rate.
+    let s = scene(&[]);
+    let model = robot(&s);
+    let d = model.com_offset().x;
+    assert!(d < 0.0);
+    let a = model.half_track();
+    let r = model.wheel_radius();
+    let inertia =
+        model.yaw_inertia_about_q() + 2.0 * model.wheels[0].spin_inertia * a * a / (r * r);
+    let predicted = model.mass() * d.abs() / inertia;
+    let (_, max_kappa, _, trace) = drive(0.1, 5.5);
+    // Fit ln|ω| against distance where the perturbation is large enough to measure and still
+    // small (|ω| from 1e-4 to 1e-1 rad/s).
+    let pts: Vec<(f64, f64)> = trace
+        .iter()
+        .filter(|(_, w)| w.abs() > 1e-4 && w.abs() < 1e-1)
+        .map(|(s, w)| (*s, w.abs().ln()))
+        .collect();
+    assert!(
+        pts.len() >= 5,
+        "too few points in the growth phase: {trace:?}"
+    );
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    assert!(
+        (slope - predicted).abs() / predicted < 0.1,
+        "yaw perturbation grows {slope:.3}/m, closed form {predicted:.3}/m"
     );
     assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.5}");
 }

@@ -27,7 +27,7 @@ pub struct WheelMeasurement {
     pub slip_long: f64,
     /// Lateral slip velocity s_y = v_c · axle (m/s).
     pub slip_lat: f64,
-    /// Slip ratio κ = (R·γ̇ − u_i) / max(|R·γ̇|, |u_i|, ε), in [−1, 1].
+    /// Slip ratio κ = s_x / max(|R·γ̇|, |u_i|, ε), in [−1, 1] (s_x = R·γ̇ − u_i for a rigid wheel).
     pub slip_ratio: f64,
     /// Whether the wheel touches the ground.
     pub in_contact: bool,
@@ -98,7 +98,8 @@ pub struct World {
     caster_colliders: Vec<ColliderHandle>,
     q_in_chassis: Vec3,
     forward_in_chassis: Vec3,
-    time: f64,
+    dt: f64,
+    steps: u64,
 }
 
 fn v3(v: &Vector3<f64>) -> Vec3 {
@@ -332,18 +333,19 @@ impl World {
             caster_colliders,
             q_in_chassis: v3(&model.q_in_chassis),
             forward_in_chassis: v3(&model.forward_in_chassis),
-            time: 0.0,
+            dt: scene.physics.dt,
+            steps: 0,
         }
     }
 
-    /// Simulated time (s).
+    /// Simulated time (s): steps × dt, in f64 (Rapier's own dt is f32).
     pub fn time(&self) -> f64 {
-        self.time
+        self.steps as f64 * self.dt
     }
 
     /// Physics step (s).
     pub fn dt(&self) -> f64 {
-        self.physics.integration_parameters.dt as f64
+        self.dt
     }
 
     /// The torque each motor can deliver given its speed: clamped to the peak torque, and when
@@ -381,13 +383,13 @@ impl World {
             bodies[self.chassis].add_torque(-t, true);
         }
         self.physics.step();
-        self.time += self.dt();
+        self.steps += 1;
     }
 
     /// Advances one step with no change to the applied torques (for benchmarks).
     pub fn step_raw(&mut self) {
         self.physics.step();
-        self.time += self.dt();
+        self.steps += 1;
     }
 
     /// The surface map of the ground.
@@ -462,11 +464,18 @@ impl World {
             let centre = body.translation();
             let axis = body.rotation() * w.drive_axis_in_body;
             let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
-            // Flat ground (top face at z = 0): the contact point lies below the wheel centre,
-            // on the ground surface while the wheel presses into it (contacts are soft: the
-            // wheel sinks a fraction of a millimetre, and its rolling radius with it).
+            // Flat ground (top face at z = 0): the contact point lies below the wheel centre.
+            // NOTE: contacts are soft, so a loaded wheel sinks δ ≈ 0.3 mm into the ground; the
+            // solver holds the midpoint of the two surfaces' points still, δ/2 below the
+            // surface. Measuring slip at the wheel's deepest point (or at the surface) instead
+            // reads a false κ ≈ ±0.2 % in pure rolling.
             let bottom = centre.z - w.radius as f32;
-            let contact = Vec3::new(centre.x, centre.y, bottom.max(GROUND_TOP));
+            let contact_z = if bottom < GROUND_TOP {
+                (bottom + GROUND_TOP) / 2.0
+            } else {
+                bottom
+            };
+            let contact = Vec3::new(centre.x, centre.y, contact_z);
             let v_c = body.velocity_at_point(contact);
             let slip_long = -(v_c.dot(heading)) as f64;
             let slip_lat = v_c.dot(axle) as f64;
@@ -485,7 +494,9 @@ impl World {
                 friction_lat: force.dot(axle) as f64,
                 slip_long,
                 slip_lat,
-                slip_ratio: ((rolling - ground_speed) / denom).clamp(-1.0, 1.0),
+                // κ from the contact-point slip s_x, which equals R·γ̇ − u_i for a rigid wheel
+                // and stays consistent with s_x when the soft contact shortens the radius.
+                slip_ratio: (slip_long / denom).clamp(-1.0, 1.0),
                 in_contact: touching,
                 contact_point: n3(contact),
                 contact_force: n3(force),
@@ -498,7 +509,7 @@ impl World {
             .map(|c| self.ground_contact_force(*c).0.z as f64)
             .sum();
         Measurement {
-            t: self.time,
+            t: self.time(),
             x: q.x as f64,
             y: q.y as f64,
             z: q.z as f64,
