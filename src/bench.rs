@@ -63,18 +63,27 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         Ok(n - 1)
     })?;
     let dir = tempfile_dir()?;
-    let options = RunOptions {
+    let rrd_only = RunOptions {
         out_dir: dir.clone(),
         progress: false,
+        csv: false,
         ..RunOptions::default()
     };
     let never = AtomicBool::new(false);
-    let recorded = measure("closed loop + recording (.rrd + .csv)", repeat, || {
-        run_scene(scene, model, &options, &never)?;
+    let recorded = measure("closed loop + Rerun recording (.rrd)", repeat, || {
+        run_scene(scene, model, &rrd_only, &never)?;
+        Ok(steps)
+    })?;
+    let all = RunOptions {
+        csv: true,
+        ..rrd_only.clone()
+    };
+    let everything = measure("closed loop + .rrd + .csv (`twmr run`)", repeat, || {
+        run_scene(scene, model, &all, &never)?;
         Ok(steps)
     })?;
     let _ = std::fs::remove_dir_all(&dir);
-    Ok(vec![raw, closed, recorded])
+    Ok(vec![raw, closed, recorded, everything])
 }
 
 fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {

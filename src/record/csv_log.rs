@@ -14,7 +14,7 @@ use crate::sim::Sample;
 pub struct CsvRecorder {
     writer: csv::Writer<BufWriter<File>>,
     columns: Vec<Column>,
-    row: Vec<String>,
+    number: ryu::Buffer,
 }
 
 impl CsvRecorder {
@@ -27,19 +27,27 @@ impl CsvRecorder {
         writer.write_record(columns.iter().map(Column::header))?;
         Ok(CsvRecorder {
             writer,
-            row: Vec::with_capacity(columns.len()),
             columns,
+            number: ryu::Buffer::new(),
         })
     }
 
-    /// Appends one row. Numbers are written in Rust's shortest round-trip form, so a row
-    /// read back gives the very same f64.
+    /// Appends one row. Numbers are written in their shortest round-trip form (ryu), so a row
+    /// read back gives the very same f64; ±∞ as `inf`/`-inf`, NaN as `NaN`.
     pub fn push(&mut self, sample: &Sample) -> anyhow::Result<()> {
-        self.row.clear();
         for c in &self.columns {
-            self.row.push(c.value(sample).to_string());
+            let v = c.value(sample);
+            if v.is_finite() {
+                self.writer.write_field(self.number.format_finite(v))?;
+            } else if v.is_nan() {
+                self.writer.write_field("NaN")?;
+            } else if v > 0.0 {
+                self.writer.write_field("inf")?;
+            } else {
+                self.writer.write_field("-inf")?;
+            }
         }
-        self.writer.write_record(&self.row)?;
+        self.writer.write_record(None::<&[u8]>)?;
         Ok(())
     }
 
