@@ -61,3 +61,29 @@ fn paper_spiral_converges_without_tipping() {
 fn paper_figure_eight_converges_without_tipping() {
     converges("scenes/infinity.toml");
 }
+
+#[test]
+fn braking_beyond_the_tip_limit_tips_the_robot_forward_and_ends_the_run() {
+    // Rolling at 1.5 m/s behind a reference creeping at 5 cm/s, the controller brakes. The COM
+    // sits 4.35 cm behind the axle at 9.2 cm height, so braking harder than about
+    // g·0.0435/0.092 ≈ 4.6 m/s² lifts the rear caster and pitches the robot over its wheels.
+    let line = "trajectory={type=\"line\",start=[0.0,0.0],heading=0.0,speed=0.05}";
+    let gentle = run(
+        "scenes/circle.toml",
+        &[line, "duration=6", "initial.v=1.5", "controller.a_max=3"],
+    );
+    assert_eq!(gentle.status(), Some(&Status::Completed));
+    let hard = run(
+        "scenes/circle.toml",
+        &[line, "duration=6", "initial.v=1.5", "controller.a_max=60"],
+    );
+    match hard.status() {
+        Some(Status::TippedOver(reason)) => assert!(reason.contains("tilted"), "{reason}"),
+        other => panic!("expected a tip-over, got {other:?}"),
+    }
+    assert!(
+        hard.metrics().duration < 1.0,
+        "ended at {:.3} s",
+        hard.metrics().duration
+    );
+}

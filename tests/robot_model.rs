@@ -1,0 +1,126 @@
+//! Another differential-drive URDF loads without code changes: an empty root link, wheel
+//! joints with their own rpy and axis, a box-shaped caster, links without collision, and mesh
+//! visuals that fall back to collision primitives.
+
+use std::path::Path;
+
+use twmr_sim::physics::World;
+use twmr_sim::robot::RobotModel;
+use twmr_sim::scene::Scene;
+
+const OTHER_ROBOT: &str = r#"<?xml version="1.0"?>
+<robot name="other">
+  <link name="base_footprint"/>
+  <joint name="base_joint" type="fixed">
+    <parent link="base_footprint"/><child link="base_link"/>
+    <origin xyz="0 0 0.05" rpy="0 0 0"/>
+  </joint>
+  <link name="base_link">
+    <inertial><origin xyz="-0.03 0 0.04"/><mass value="6.0"/>
+      <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.04" iyz="0" izz="0.05"/></inertial>
+    <visual><geometry><mesh filename="package://other/meshes/base.stl"/></geometry></visual>
+    <collision><origin xyz="-0.03 0 0.04"/><geometry><box size="0.26 0.20 0.06"/></geometry></collision>
+  </link>
+  <link name="camera_link">
+    <inertial><mass value="0.1"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial>
+  </link>
+  <joint name="camera_joint" type="fixed">
+    <parent link="base_link"/><child link="camera_link"/><origin xyz="0.1 0 0.08"/>
+  </joint>
+  <link name="left_wheel">
+    <inertial><mass value="0.5"/><inertia ixx="3e-4" ixy="0" ixz="0" iyy="3e-4" iyz="0" izz="6.25e-4"/></inertial>
+    <visual><geometry><mesh filename="package://other/meshes/wheel.dae"/></geometry></visual>
+    <collision><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
+  </link>
+  <joint name="left_wheel_hinge" type="continuous">
+    <parent link="base_link"/><child link="left_wheel"/>
+    <origin xyz="0 0.12 0" rpy="-1.5707963 0 0"/><axis xyz="0 0 1"/>
+    <limit effort="3" velocity="20"/>
+  </joint>
+  <link name="right_wheel">
+    <inertial><mass value="0.5"/><inertia ixx="3e-4" ixy="0" ixz="0" iyy="3e-4" iyz="0" izz="6.25e-4"/></inertial>
+    <collision><geometry><cylinder radius="0.05" length="0.02"/></geometry></collision>
+  </link>
+  <joint name="right_wheel_hinge" type="continuous">
+    <parent link="base_link"/><child link="right_wheel"/>
+    <origin xyz="0 -0.12 0" rpy="1.5707963 0 0"/><axis xyz="0 0 -1"/>
+    <limit effort="3" velocity="20"/>
+  </joint>
+  <link name="skid">
+    <inertial><mass value="0.05"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial>
+    <collision><geometry><box size="0.03 0.03 0.02"/></geometry></collision>
+  </link>
+  <joint name="skid_joint" type="fixed">
+    <parent link="base_link"/><child link="skid"/><origin xyz="-0.18 0 -0.04"/>
+  </joint>
+</robot>
+"#;
+
+#[test]
+fn another_urdf_loads_and_drives() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let urdf = dir.join("other.urdf");
+    std::fs::write(&urdf, OTHER_ROBOT).unwrap();
+    let overrides = [
+        format!("robot.urdf={:?}", urdf.to_str().unwrap()),
+        "robot.wheel_left_joint=\"left_wheel_hinge\"".to_string(),
+        "robot.wheel_right_joint=\"right_wheel_hinge\"".to_string(),
+        "robot.caster_link=\"skid\"".to_string(),
+    ];
+    let scene = Scene::load(Path::new("scenes/circle.toml"), &overrides).unwrap();
+    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).unwrap();
+
+    assert!((model.half_track() - 0.12).abs() < 1e-9);
+    assert!((model.wheel_radius() - 0.05).abs() < 1e-9);
+    assert!((model.mass() - 7.15).abs() < 1e-9);
+    assert!(
+        (model.q_height() - 0.05).abs() < 1e-9,
+        "Q height {}",
+        model.q_height()
+    );
+    for w in &model.wheels {
+        assert!(
+            w.drive_axis_in_chassis.y > 0.999,
+            "axis {:?} points left",
+            w.drive_axis_in_chassis
+        );
+        assert!((w.spin_inertia - 6.25e-4).abs() < 1e-12);
+    }
+    assert!(
+        (model.caster.contact_in_chassis.z - 0.0).abs() < 1e-9,
+        "skid touches the ground"
+    );
+    assert!(
+        model.warnings.iter().any(|w| w.contains("mesh")),
+        "{:?}",
+        model.warnings
+    );
+    // The mesh chassis visual is drawn as its collision box.
+    assert!(!model.bodies[0].visuals.is_empty());
+
+    // Equal positive torques roll it forward, and it stays upright.
+    let mut world = World::new(&model, &scene);
+    for _ in 0..300 {
+        world.step([0.0, 0.0]);
+    }
+    let start = world.measure();
+    let loads = model.static_normal_loads(scene.physics.gravity);
+    let total: f64 =
+        start.wheels.iter().map(|w| w.normal_force).sum::<f64>() + start.caster_normal_force;
+    let weight = model.mass() * scene.physics.gravity;
+    assert!(
+        (total - weight).abs() / weight < 0.02,
+        "{total} N vs {weight} N; statics {loads:?}"
+    );
+    for _ in 0..1000 {
+        world.step([0.05, 0.05]);
+    }
+    let end = world.measure();
+    assert!(end.x - start.x > 0.05, "moved {:.3} m", end.x - start.x);
+    assert!(end.tilt.to_degrees() < 5.0);
+    for w in &end.wheels {
+        assert!(w.spin_rate > 0.0 && w.in_contact);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
