@@ -64,9 +64,15 @@ pub fn output_paths(dir: &Path, scene: &Scene) -> (PathBuf, PathBuf, PathBuf) {
     )
 }
 
-/// Loads the scene's robot.
+/// Loads the scene's robot; errors name the scene file, the key and the URDF.
 pub fn load_robot(scene: &Scene) -> anyhow::Result<RobotModel> {
-    Ok(RobotModel::load(&scene.robot, &scene.robot.urdf)?)
+    RobotModel::load(&scene.robot, &scene.robot.urdf).map_err(|e| {
+        let key = match e {
+            crate::robot::RobotError::Read { .. } => "robot.urdf: ",
+            crate::robot::RobotError::Invalid { .. } => "",
+        };
+        anyhow::anyhow!("{}: {key}{e}", scene.file.display())
+    })
 }
 
 /// Runs a scene to the end (or until `interrupt` is set) and writes its outputs. The summary

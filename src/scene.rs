@@ -35,6 +35,9 @@ impl SceneError {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// The file the scene was read from (not a key of the file).
+    #[serde(skip)]
+    pub file: PathBuf,
     /// Name used for output files; defaults to the scene file's stem.
     #[serde(default)]
     pub name: String,
@@ -445,6 +448,7 @@ impl Scene {
                     message: e.inner().message().to_string(),
                 }
             })?;
+        scene.file = path.to_path_buf();
         if scene.name.is_empty() {
             scene.name = path
                 .file_stem()

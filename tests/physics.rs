@@ -225,3 +225,46 @@ fn slip_ratio_is_zero_for_torques_below_the_traction_limit() {
         assert!(w.slip_ratio.abs() < 0.01, "slip ratio {:.4}", w.slip_ratio);
     }
 }
+
+#[test]
+fn wheels_slip_on_an_ice_patch_and_grip_off_it() {
+    // Driving backward (the stable direction) from μ = 0.7 onto a μ = 0.05 patch at x < −0.3 m,
+    // under 0.5 N·m per wheel: below μNR off the patch (1.78 N·m), far above it on the patch
+    // (0.13 N·m).
+    let s = scene(&[
+        "ground.mu=0.7",
+        "ground.patches=[{min=[-40.0,-5.0],max=[-0.3,5.0],mu=0.05}]",
+    ]);
+    let model = robot(&s);
+    let mut world = World::new(&model, &s);
+    settle(&mut world, 0.5);
+    let mut max_slip_off: f64 = 0.0;
+    let mut min_kappa_on: f64 = 0.0;
+    let mut on_patch_steps = 0;
+    for _ in 0..3000 {
+        let applied = world.motor_torque([-0.5, -0.5]);
+        world.step(applied);
+        let m = world.measure();
+        let x = m.wheels[0].contact_point.x;
+        if x > -0.25 {
+            max_slip_off = max_slip_off.max(m.wheels[0].slip_speed());
+            assert_eq!(m.wheels[0].surface_mu, 0.7);
+        } else if x < -0.5 {
+            on_patch_steps += 1;
+            assert_eq!(m.wheels[0].surface_mu, 0.05);
+            min_kappa_on = min_kappa_on.min(m.wheels[0].slip_ratio);
+        }
+    }
+    assert!(
+        on_patch_steps > 100,
+        "reached the patch for {on_patch_steps} steps"
+    );
+    assert!(
+        max_slip_off < 0.01,
+        "slip {max_slip_off:.4} m/s before the patch"
+    );
+    assert!(
+        min_kappa_on < -0.3,
+        "slip ratio on ice only {min_kappa_on:.3}"
+    );
+}

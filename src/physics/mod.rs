@@ -88,9 +88,44 @@ struct WheelHandles {
     max_speed: f64,
 }
 
+/// The friction map as a contact hook: each ground contact manifold gets μ of the map at its
+/// contact point, times the robot collider's own factor (its `friction`).
+struct SurfaceFriction {
+    ground: ColliderHandle,
+    surface: SurfaceMap,
+}
+
+impl PhysicsHooks for SurfaceFriction {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let other = if context.collider1 == self.ground {
+            context.collider2
+        } else if context.collider2 == self.ground {
+            context.collider1
+        } else {
+            return;
+        };
+        let factor = context.colliders.get(other).map_or(1.0, |c| c.friction());
+        let Some(manifold) = context.rigid_mut() else {
+            return;
+        };
+        let n = manifold.solver_contacts.len();
+        if n == 0 {
+            return;
+        }
+        // Inside the hook the anchors are world-space points.
+        let centre = manifold
+            .solver_contacts
+            .iter()
+            .fold(Vec3::ZERO, |acc, c| acc + (c.anchor1 + c.anchor2) * 0.5)
+            / n as f32;
+        *manifold.friction = self.surface.mu_at(centre.x as f64, centre.y as f64) as f32 * factor;
+    }
+}
+
 /// The simulated world.
 pub struct World {
     physics: PhysicsWorld,
+    friction_map: SurfaceFriction,
     surface: SurfaceMap,
     bodies: Vec<RigidBodyHandle>,
     chassis: RigidBodyHandle,
@@ -173,26 +208,26 @@ impl World {
         params.warmstart_coefficient = scene.physics.warmstart as f32;
 
         let surface = SurfaceMap::new(&scene.ground);
-        // The ground: non-overlapping fixed cuboids with their top face at z = 0, each with its
-        // μ. Pair μ = surface μ × body factor (Multiply on both sides).
+        // The ground: one fixed cuboid with its top face at z = 0. Friction patches are not
+        // separate colliders: a ball rolling over the seam between two coplanar cuboids meets
+        // the neighbour's edge (measured: 600 N spikes on the caster and wheel spin-up at the
+        // seams). Instead the hook below gives each contact the μ of the map at its point.
+        // Pair μ = surface μ × body factor (Multiply on both sides).
         const GROUND_HALF_THICKNESS: f32 = 0.5;
-        for cell in surface.cells() {
-            let hx = (cell.max[0] - cell.min[0]) / 2.0;
-            let hy = (cell.max[1] - cell.min[1]) / 2.0;
-            let centre = Vec3::new(
-                ((cell.min[0] + cell.max[0]) / 2.0) as f32,
-                ((cell.min[1] + cell.max[1]) / 2.0) as f32,
-                GROUND_TOP - GROUND_HALF_THICKNESS,
-            );
-            physics.insert_collider(
-                ColliderBuilder::cuboid(hx as f32, hy as f32, GROUND_HALF_THICKNESS)
-                    .translation(centre)
-                    .friction(cell.mu as f32)
-                    .friction_combine_rule(CoefficientCombineRule::Multiply)
-                    .restitution(0.0),
-                None,
-            );
+        let h = surface.half_size as f32;
+        let mut ground = ColliderBuilder::cuboid(h, h, GROUND_HALF_THICKNESS)
+            .translation(Vec3::new(0.0, 0.0, GROUND_TOP - GROUND_HALF_THICKNESS))
+            .friction(surface.base_mu as f32)
+            .friction_combine_rule(CoefficientCombineRule::Multiply)
+            .restitution(0.0);
+        if !surface.patches.is_empty() {
+            ground = ground.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
         }
+        let ground = physics.insert_collider(ground, None);
+        let friction_map = SurfaceFriction {
+            ground,
+            surface: surface.clone(),
+        };
 
         // The robot's initial pose: Q at (x, y, q_height) with yaw θ.
         let init = &scene.initial;
@@ -327,6 +362,7 @@ impl World {
         World {
             chassis: bodies[CHASSIS],
             physics,
+            friction_map,
             surface,
             bodies,
             wheels,
@@ -382,13 +418,13 @@ impl World {
             wheel.add_torque(t, true);
             bodies[self.chassis].add_torque(-t, true);
         }
-        self.physics.step();
+        self.physics.step_with_events(&self.friction_map, &());
         self.steps += 1;
     }
 
     /// Advances one step with no change to the applied torques (for benchmarks).
     pub fn step_raw(&mut self) {
-        self.physics.step();
+        self.physics.step_with_events(&self.friction_map, &());
         self.steps += 1;
     }
 

@@ -4,11 +4,9 @@
 //! Samples are buffered and sent as columns (`send_columns`) every [`FLUSH_EVERY`] samples:
 //! per-sample `log` calls would cost more than the physics.
 
-use std::path::Path;
-
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, TimePanel, TimeSeriesView,
+    Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::{Color, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
@@ -37,18 +35,18 @@ pub struct RerunSinks {
 
 /// Plots of the recording: (entity under `plots/`, view title).
 pub const PLOTS: [(&str, &str); 9] = [
-    ("tracking_error", "Position error (m)"),
-    ("heading_error", "Heading error (rad)"),
-    ("linear_velocity", "Forward speed (m/s)"),
-    ("angular_velocity", "Yaw rate (rad/s)"),
-    ("torque", "Wheel torque (N·m)"),
-    ("normal_force", "Normal force (N)"),
-    ("friction_force", "Friction force (N)"),
-    ("slip_velocity", "Slip velocity (m/s)"),
+    ("tracking_error", "Error m"),
+    ("heading_error", "θ_e rad"),
+    ("linear_velocity", "v m/s"),
+    ("angular_velocity", "ω rad/s"),
+    ("torque", "τ N·m"),
+    ("normal_force", "N (N)"),
+    ("friction_force", "Friction N"),
+    ("slip_velocity", "Slip m/s"),
     ("slip_ratio", "Slip ratio"),
 ];
 
-fn blueprint() -> Blueprint {
+fn blueprint(chassis_entity: &str) -> Blueprint {
     let plots: Vec<ContainerLike> = PLOTS
         .iter()
         .map(|(entity, title)| {
@@ -57,12 +55,23 @@ fn blueprint() -> Blueprint {
                 .into()
         })
         .collect();
+    // Two 3D views: the whole scene, and one that rides with the chassis and shows only the
+    // robot and its contact forces, so that it is framed at the robot's scale.
+    let chassis = format!("/world/robot/{chassis_entity}");
     Blueprint::new(
         Horizontal::new([
-            Spatial3DView::new("Robot").with_origin("/world").into(),
+            Vertical::new([
+                Spatial3DView::new("Scene").with_origin("/world").into(),
+                Spatial3DView::new("Robot (follows the chassis)")
+                    .with_origin(chassis.as_str())
+                    .with_contents(["/world/robot/**", "/world/contact_force/**"])
+                    .into(),
+            ])
+            .with_row_shares([1.3, 1.0])
+            .into(),
             Grid::new(plots).with_grid_columns(3).into(),
         ])
-        .with_column_shares([1.2, 1.8]),
+        .with_column_shares([1.0, 1.4]),
     )
     .with_time_panel(TimePanel::new().with_timeline(TIMELINE))
 }
@@ -101,8 +110,10 @@ pub struct RerunRecorder {
     arrow_vectors: [Vec<[f32; 3]>; 2],
     path: Vec<[f32; 3]>,
     path_every: usize,
+    path_log_every: usize,
     samples_seen: usize,
     arrow_scale: f64,
+    arrow_offset: f64,
     last_path_time: f64,
 }
 
@@ -117,7 +128,7 @@ impl RerunRecorder {
         use anyhow::Context;
         let builder = RecordingStreamBuilder::new("twmr_sim")
             .recording_name(scene.name.clone())
-            .with_blueprint(blueprint());
+            .with_blueprint(blueprint(&model.bodies[crate::robot::CHASSIS].name));
         let mut file_sink: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
         if let Some(path) = &sinks.file {
             file_sink
@@ -221,11 +232,11 @@ impl RerunRecorder {
                 &rerun::SeriesLines::new().with_names([c.name.as_str()]),
             )?;
         }
-        for (side, name) in ["right", "left"].iter().enumerate() {
-            let _ = side;
+        for name in ["right", "left"] {
             stream.log_static(
                 format!("world/contact_force/{name}"),
-                &rerun::Arrows3D::from_vectors([[0.0f32, 0.0, 0.0]])
+                // Style only: static components shadow timed ones, so no vectors here.
+                &rerun::Arrows3D::update_fields()
                     .with_radii([0.008])
                     .with_colors([Color::from_rgb(255, 190, 0)]),
             )?;
@@ -245,8 +256,10 @@ impl RerunRecorder {
             arrow_vectors: [Vec::new(), Vec::new()],
             path: Vec::new(),
             path_every: ((0.1 / record_dt).round() as usize).max(1),
+            path_log_every: ((1.0 / record_dt).round() as usize).max(1),
             samples_seen: 0,
             arrow_scale: scene.record.force_arrow_scale,
+            arrow_offset: model.wheels.iter().map(|w| w.width).fold(0.0, f64::max) / 2.0 + 0.02,
             last_path_time: f64::NEG_INFINITY,
         })
     }
@@ -261,14 +274,23 @@ impl RerunRecorder {
             self.translations[b].push(p3(&pose.translation.vector));
             self.rotations[b].push(quat(&pose.rotation));
         }
+        // Arrows start beside each wheel (outboard of its contact point), or the solid wheel
+        // would hide them.
+        let axle = body_poses
+            .first()
+            .map_or(Vector3::y(), |p| p.rotation * Vector3::y());
         for i in 0..2 {
             let w = &sample.measurement.wheels[i];
-            self.arrow_origins[i].push(p3(&w.contact_point));
+            let outward = if i == 0 { -1.0 } else { 1.0 } * self.arrow_offset;
+            self.arrow_origins[i].push(p3(&(w.contact_point + axle * outward)));
             self.arrow_vectors[i].push(p3(&(w.contact_force * self.arrow_scale)));
         }
         if self.samples_seen.is_multiple_of(self.path_every) {
             let m = &sample.measurement;
             self.path.push([m.x as f32, m.y as f32, 0.005]);
+        }
+        if self.samples_seen.is_multiple_of(self.path_log_every) {
+            self.log_path(sample.t)?;
         }
         self.samples_seen += 1;
         if self.times.len() >= FLUSH_EVERY {
@@ -311,19 +333,24 @@ impl RerunRecorder {
                     .columns_of_unit_batches()?,
             )?;
         }
-        // The travelled path so far, as of the last buffered sample.
         let t_last = *self.times.last().expect("non-empty");
         if t_last > self.last_path_time {
-            self.stream.set_duration_secs(TIMELINE, t_last);
-            self.stream.log(
-                "world/path",
-                &rerun::LineStrips3D::new([self.path.clone()])
-                    .with_radii([0.015])
-                    .with_colors([Color::from_rgb(40, 170, 60)]),
-            )?;
-            self.last_path_time = t_last;
+            self.log_path(t_last)?;
         }
         self.times.clear();
+        Ok(())
+    }
+
+    /// The travelled path so far (one point per 0.1 s), at time `t`.
+    fn log_path(&mut self, t: f64) -> anyhow::Result<()> {
+        self.stream.set_duration_secs(TIMELINE, t);
+        self.stream.log(
+            "world/path",
+            &rerun::LineStrips3D::new([self.path.clone()])
+                .with_radii([0.015])
+                .with_colors([Color::from_rgb(40, 170, 60)]),
+        )?;
+        self.last_path_time = t;
         Ok(())
     }
 
@@ -422,7 +449,7 @@ fn log_ground(
         centres.push([
             ((min[0] + max[0]) / 2.0) as f32,
             ((min[1] + max[1]) / 2.0) as f32,
-            -0.005,
+            -0.007,
         ]);
         halves.push([
             ((max[0] - min[0]) / 2.0) as f32,
@@ -430,7 +457,12 @@ fn log_ground(
             0.005,
         ]);
         colors.push(mu_color(cell.mu));
-        labels.push(format!("μ = {}", cell.mu));
+        // Label the patches only; the base ground's μ is named once, in the entity's name.
+        labels.push(if cell.mu == surface.base_mu {
+            String::new()
+        } else {
+            format!("μ = {}", cell.mu)
+        });
     }
     stream.log_static(
         "world/ground",
@@ -439,6 +471,5 @@ fn log_ground(
             .with_labels(labels)
             .with_fill_mode(rerun::FillMode::Solid),
     )?;
-    let _ = Path::new("");
     Ok(())
 }
