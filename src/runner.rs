@@ -118,7 +118,7 @@ pub fn run_scene(
         let bar = indicatif::ProgressBar::new(sim.total_steps() as u64);
         bar.set_style(
             indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:40}] {percent:>3}% sim {msg} · {elapsed} elapsed, {eta} left",
+                "{prefix} [{bar:30}] {percent:>3}% t = {msg} ({eta} left)",
             )
             .expect("valid template")
             .progress_chars("=> "),

@@ -129,6 +129,9 @@ impl RerunRecorder {
         let builder = RecordingStreamBuilder::new("twmr_sim")
             .recording_name(scene.name.clone())
             .with_blueprint(blueprint(&model.bodies[crate::robot::CHASSIS].name));
+        if let (Some(url), false) = (&sinks.connect, sinks.spawn) {
+            check_viewer_listening(url)?;
+        }
         let mut file_sink: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
         if let Some(path) = &sinks.file {
             file_sink
@@ -357,8 +360,42 @@ impl RerunRecorder {
     /// Sends what is buffered and flushes the sinks; the file's footer is written on drop.
     pub fn finish(mut self) -> anyhow::Result<()> {
         self.send()?;
-        self.stream.flush_blocking()?;
+        // A viewer that never answers must not hang the run: the file sink is flushed on drop.
+        if let Err(e) = self
+            .stream
+            .flush_with_timeout(std::time::Duration::from_secs(10))
+        {
+            eprintln!("warning: Rerun recording not fully flushed: {e}");
+        }
         Ok(())
+    }
+}
+
+/// Fails fast when nothing listens at a viewer URL: Rerun's gRPC sink would otherwise retry,
+/// and block forever at the end of the run waiting to deliver.
+fn check_viewer_listening(url: &str) -> anyhow::Result<()> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let authority = url
+        .split("://")
+        .nth(1)
+        .unwrap_or(url)
+        .split('/')
+        .next()
+        .unwrap_or("");
+    let addrs: Vec<_> = authority
+        .to_socket_addrs()
+        .map_err(|e| anyhow::anyhow!("--connect {url}: cannot resolve `{authority}`: {e}"))?
+        .collect();
+    let timeout = std::time::Duration::from_secs(2);
+    if addrs
+        .iter()
+        .any(|a| TcpStream::connect_timeout(a, timeout).is_ok())
+    {
+        Ok(())
+    } else {
+        anyhow::bail!(
+            "--connect {url}: no Rerun viewer is listening there (start one with `rerun`, or use --spawn)"
+        )
     }
 }
 
