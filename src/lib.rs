@@ -10,6 +10,7 @@
 //! [`metrics`] and [`record`].
 #![warn(missing_docs)]
 
+pub mod analytic;
 pub mod bench;
 pub mod control;
 pub mod metrics;

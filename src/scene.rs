@@ -115,8 +115,10 @@ pub enum WheelShape {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GroundSpec {
-    /// Coulomb friction coefficient of the ground.
+    /// Static friction coefficient μ_s of the ground (plain Coulomb: also μ_k).
     pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    pub mu_kinetic: Option<f64>,
     /// Half the side of the square ground (m), centred on the origin.
     pub half_size: f64,
     /// Rectangles with their own μ; a later patch wins where patches overlap.
@@ -127,6 +129,7 @@ impl Default for GroundSpec {
     fn default() -> Self {
         GroundSpec {
             mu: 0.7,
+            mu_kinetic: None,
             half_size: 50.0,
             patches: Vec::new(),
         }
@@ -141,8 +144,11 @@ pub struct PatchSpec {
     pub min: [f64; 2],
     /// Upper corner (x, y) (m).
     pub max: [f64; 2],
-    /// Coulomb friction coefficient.
+    /// Static friction coefficient μ_s.
     pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    #[serde(default)]
+    pub mu_kinetic: Option<f64>,
 }
 
 /// Initial state of Q.
@@ -511,10 +517,17 @@ impl Scene {
         }
         positive("duration", self.duration, "(s)")?;
         non_negative("ground.mu", self.ground.mu, "(friction coefficient)")?;
+        kinetic_at_most_static(
+            file,
+            "ground.mu_kinetic",
+            self.ground.mu,
+            self.ground.mu_kinetic,
+        )?;
         positive("ground.half_size", self.ground.half_size, "(m)")?;
         for (i, p) in self.ground.patches.iter().enumerate() {
             let key = |k: &str| format!("ground.patches[{i}].{k}");
             non_negative(&key("mu"), p.mu, "(friction coefficient)")?;
+            kinetic_at_most_static(file, &key("mu_kinetic"), p.mu, p.mu_kinetic)?;
             for j in 0..2 {
                 finite(&key("min"), p.min[j])?;
                 finite(&key("max"), p.max[j])?;
@@ -695,6 +708,22 @@ impl Scene {
     /// Number of physics steps of the whole run.
     pub fn total_steps(&self) -> usize {
         (self.duration / self.physics.dt).round() as usize
+    }
+}
+
+fn kinetic_at_most_static(
+    file: &Path,
+    key: &str,
+    mu_static: f64,
+    mu_kinetic: Option<f64>,
+) -> Result<(), SceneError> {
+    match mu_kinetic {
+        Some(k) if !(k.is_finite() && k >= 0.0 && k <= mu_static) => Err(SceneError::at(
+            file,
+            key,
+            format!("got {k}, expected a kinetic friction coefficient in [0, μ_s = {mu_static}]"),
+        )),
+        _ => Ok(()),
     }
 }
 

@@ -13,15 +13,19 @@ pub struct Cell {
     pub min: [f64; 2],
     /// Upper corner (x, y) (m).
     pub max: [f64; 2],
-    /// Coulomb friction coefficient.
+    /// Static friction coefficient μ_s.
     pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s).
+    pub mu_kinetic: f64,
 }
 
 /// μ as a function of position on the ground.
 #[derive(Debug, Clone)]
 pub struct SurfaceMap {
-    /// μ outside every patch.
+    /// μ_s outside every patch.
     pub base_mu: f64,
+    /// μ_k outside every patch.
+    pub base_mu_kinetic: f64,
     /// Half the side of the square ground (m).
     pub half_size: f64,
     /// Patches in scene order; a later one wins where they overlap.
@@ -33,6 +37,7 @@ impl SurfaceMap {
     pub fn new(ground: &GroundSpec) -> Self {
         SurfaceMap {
             base_mu: ground.mu,
+            base_mu_kinetic: ground.mu_kinetic.unwrap_or(ground.mu),
             half_size: ground.half_size,
             patches: ground
                 .patches
@@ -41,18 +46,31 @@ impl SurfaceMap {
                     min: p.min,
                     max: p.max,
                     mu: p.mu,
+                    mu_kinetic: p.mu_kinetic.unwrap_or(p.mu),
                 })
                 .collect(),
         }
     }
 
-    /// μ at (x, y).
+    /// μ_s at (x, y).
     pub fn mu_at(&self, x: f64, y: f64) -> f64 {
+        self.friction_at(x, y).0
+    }
+
+    /// (μ_s, μ_k) at (x, y).
+    pub fn friction_at(&self, x: f64, y: f64) -> (f64, f64) {
         self.patches
             .iter()
             .rev()
             .find(|c| x >= c.min[0] && x < c.max[0] && y >= c.min[1] && y < c.max[1])
-            .map_or(self.base_mu, |c| c.mu)
+            .map_or((self.base_mu, self.base_mu_kinetic), |c| {
+                (c.mu, c.mu_kinetic)
+            })
+    }
+
+    /// Whether the friction varies over the ground or between static and kinetic.
+    pub fn is_uniform_coulomb(&self) -> bool {
+        self.patches.is_empty() && self.base_mu == self.base_mu_kinetic
     }
 
     /// Whether (x, y) is on the ground at all.
@@ -81,9 +99,9 @@ impl SurfaceMap {
             let mut run: Option<Cell> = None;
             for i in 0..xs.len() - 1 {
                 let (x0, x1) = (xs[i], xs[i + 1]);
-                let mu = self.mu_at((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                let (mu, mu_kinetic) = self.friction_at((x0 + x1) / 2.0, (y0 + y1) / 2.0);
                 match &mut run {
-                    Some(c) if c.mu == mu => c.max[0] = x1,
+                    Some(c) if c.mu == mu && c.mu_kinetic == mu_kinetic => c.max[0] = x1,
                     _ => {
                         if let Some(c) = run.take() {
                             cells.push(c);
@@ -92,6 +110,7 @@ impl SurfaceMap {
                             min: [x0, y0],
                             max: [x1, y1],
                             mu,
+                            mu_kinetic,
                         });
                     }
                 }
@@ -111,17 +130,20 @@ mod tests {
     fn cells_tile_the_ground_and_carry_the_patch_mu() {
         let map = SurfaceMap::new(&GroundSpec {
             mu: 0.7,
+            mu_kinetic: None,
             half_size: 10.0,
             patches: vec![
                 PatchSpec {
                     min: [0.0, -1.0],
                     max: [4.0, 1.0],
                     mu: 0.1,
+                    mu_kinetic: None,
                 },
                 PatchSpec {
                     min: [2.0, 0.0],
                     max: [20.0, 3.0],
                     mu: 0.3,
+                    mu_kinetic: None,
                 },
             ],
         });

@@ -268,3 +268,64 @@ fn wheels_slip_on_an_ice_patch_and_grip_off_it() {
         "slip ratio on ice only {min_kappa_on:.3}"
     );
 }
+
+#[test]
+fn block_sticks_below_mu_static_and_slides_at_mu_kinetic() {
+    // μ_s = 0.6, μ_k = 0.4: a push of 0.55 m g holds; 0.65 m g breaks it loose, and then it
+    // accelerates at (0.65 − μ_k) g; released, it decelerates at μ_k g.
+    let s = scene(&["ground.mu=0.6", "ground.mu_kinetic=0.4"]);
+    let g = s.physics.gravity;
+    let mut world = World::new(&robot(&s), &s);
+    let dt = world.dt();
+    let (mass, half) = (2.0f32, 0.1f32);
+    let rapier = world.rapier_mut();
+    let block = rapier.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(Vec3::new(20.0, -20.0, half))
+            .lock_rotations()
+            .can_sleep(false),
+    );
+    rapier.insert_collider(
+        ColliderBuilder::cuboid(half, half, half)
+            .density(mass / (8.0 * half * half * half))
+            .friction(1.0)
+            .friction_combine_rule(CoefficientCombineRule::Multiply),
+        Some(block),
+    );
+    let push = |world: &mut World, fraction: f64, steps: usize| -> Vec<f64> {
+        let mut v = Vec::new();
+        for _ in 0..steps {
+            let b = &mut world.rapier_mut().bodies[block];
+            b.reset_forces(true);
+            b.add_force(
+                Vec3::new((fraction * mass as f64 * g) as f32, 0.0, 0.0),
+                true,
+            );
+            world.step([0.0, 0.0]);
+            v.push(world.rapier().bodies[block].linvel().x as f64);
+        }
+        v
+    };
+    push(&mut world, 0.0, 200);
+    let held = push(&mut world, 0.55, 1000);
+    let vmax = held.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(
+        vmax < 1e-3,
+        "moved at {vmax:.5} m/s under 0.55 m g < μ_s m g"
+    );
+    let sliding = push(&mut world, 0.65, 500);
+    let accel = (sliding[499] - sliding[99]) / (400.0 * dt);
+    let expected = (0.65 - 0.4) * g;
+    assert!(
+        (accel - expected).abs() / expected < 0.03,
+        "accelerates at {accel:.4} m/s², (0.65 − μ_k) g = {expected:.4}"
+    );
+    let coasting = push(&mut world, 0.0, 300);
+    let decel = (coasting[49] - coasting[249]) / (200.0 * dt);
+    assert!(coasting[249] > 0.0);
+    assert!(
+        (decel - 0.4 * g).abs() / (0.4 * g) < 0.03,
+        "decelerates at {decel:.4} m/s², μ_k g = {:.4}",
+        0.4 * g
+    );
+}

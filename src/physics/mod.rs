@@ -88,8 +88,14 @@ struct WheelHandles {
     max_speed: f64,
 }
 
-/// The friction map as a contact hook: each ground contact manifold gets μ of the map at its
-/// contact point, times the robot collider's own factor (its `friction`).
+/// Tangential contact speed below which a contact counts as sticking and gets μ_s; above,
+/// μ_k (m/s). Drake's stiction tolerance.
+pub const STICTION_SPEED: f64 = 1e-3;
+
+/// The friction map as a contact hook: each ground contact manifold gets the μ of the map at
+/// its contact point, times the robot collider's own factor (its `friction`): μ_s while the
+/// contact sticks (tangential speed below [`STICTION_SPEED`] at the start of the step), μ_k
+/// while it slides.
 struct SurfaceFriction {
     ground: ColliderHandle,
     surface: SurfaceMap,
@@ -97,14 +103,15 @@ struct SurfaceFriction {
 
 impl PhysicsHooks for SurfaceFriction {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let other = if context.collider1 == self.ground {
-            context.collider2
+        let (other, other_body) = if context.collider1 == self.ground {
+            (context.collider2, context.rigid_body2)
         } else if context.collider2 == self.ground {
-            context.collider1
+            (context.collider1, context.rigid_body1)
         } else {
             return;
         };
         let factor = context.colliders.get(other).map_or(1.0, |c| c.friction());
+        let body_velocity = other_body.and_then(|h| context.bodies.get(h));
         let Some(manifold) = context.rigid_mut() else {
             return;
         };
@@ -118,7 +125,14 @@ impl PhysicsHooks for SurfaceFriction {
             .iter()
             .fold(Vec3::ZERO, |acc, c| acc + (c.anchor1 + c.anchor2) * 0.5)
             / n as f32;
-        *manifold.friction = self.surface.mu_at(centre.x as f64, centre.y as f64) as f32 * factor;
+        let (mu_s, mu_k) = self.surface.friction_at(centre.x as f64, centre.y as f64);
+        let sliding = body_velocity.is_some_and(|b| {
+            let v = b.velocity_at_point(centre);
+            let normal = *manifold.normal;
+            (v - normal * v.dot(normal)).length() as f64 > STICTION_SPEED
+        });
+        let mu = if sliding { mu_k } else { mu_s };
+        *manifold.friction = mu as f32 * factor;
     }
 }
 
@@ -220,7 +234,7 @@ impl World {
             .friction(surface.base_mu as f32)
             .friction_combine_rule(CoefficientCombineRule::Multiply)
             .restitution(0.0);
-        if !surface.patches.is_empty() {
+        if !surface.is_uniform_coulomb() {
             ground = ground.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
         }
         let ground = physics.insert_collider(ground, None);

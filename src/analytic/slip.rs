@@ -1,0 +1,308 @@
+//! The slip model: the planar body plus both wheel spins (eq. 18's five coordinates), the
+//! no-slip constraints replaced by Coulomb traction at each wheel, with static μ_s and kinetic
+//! μ_k.
+//!
+//! Stick/slip is solved per step at the velocity level, as a time-stepping rigid-body solver
+//! does (and as the contact physics does), so the stiff friction law needs no tiny steps:
+//!
+//! 1. free velocity v* = v + dt M⁻¹ f(v, τ);
+//! 2. stick: the contact impulses that make every contact velocity zero at the end of the
+//!    step, λ = −(J M⁻¹ Jᵀ)⁻¹ J v*. If each wheel's |λ_i| ≤ μ_s N_i dt, the wheels stick (and
+//!    the step equals the rolling model's exactly: the M-orthogonal projection onto the
+//!    constraints);
+//! 3. slip: otherwise projected Gauss–Seidel on the per-wheel 2×2 blocks, each impulse capped
+//!    at μ_k N_i dt along its solved direction (kinetic friction opposing the slip).
+//!
+//! The two wheels' lateral constraints coincide (both contacts lie on the axle), so in the
+//! stick solve the lateral impulse is one unknown, shared in proportion to the normal loads.
+
+use nalgebra::{Matrix2, Matrix3, Matrix5, RowVector5, Vector2, Vector3, Vector5};
+
+use super::{Params, State};
+
+/// Friction coefficients of one wheel's contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Static μ_s.
+    pub mu_static: f64,
+    /// Kinetic μ_k (≤ μ_s).
+    pub mu_kinetic: f64,
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The state at the end of the step.
+    pub state: State,
+    /// Traction force on each wheel in the robot frame, (F_x, F_y) (N).
+    pub traction: [Vector2<f64>; 2],
+    /// Whether each wheel slips during the step.
+    pub slipping: [bool; 2],
+    /// The traction the no-slip (stick) solution needs at each wheel (N): the rolling model's
+    /// constraint forces, eq. (18)'s λ.
+    pub stick_traction: [Vector2<f64>; 2],
+}
+
+/// The slip model with its constant matrices.
+#[derive(Debug, Clone)]
+pub struct SlipModel {
+    params: Params,
+    inv_mass: Matrix5<f64>,
+    jacobian: [[RowVector5<f64>; 2]; 2],
+}
+
+/// Gauss–Seidel sweeps of the slip solve.
+const SWEEPS: usize = 30;
+
+impl SlipModel {
+    /// The model with these parameters.
+    pub fn new(params: Params) -> Self {
+        let inv_mass = params
+            .mass_matrix()
+            .try_inverse()
+            .expect("the mass matrix of a robot with positive masses is invertible");
+        let (a, r) = (params.half_track, params.wheel_radius);
+        // Contact velocity of wheel i: c = ((u − r y_i) − R γ̇_i, w), y_R = −a, y_L = +a.
+        let jacobian = [
+            [
+                RowVector5::new(1.0, 0.0, a, -r, 0.0),
+                RowVector5::new(0.0, 1.0, 0.0, 0.0, 0.0),
+            ],
+            [
+                RowVector5::new(1.0, 0.0, -a, 0.0, -r),
+                RowVector5::new(0.0, 1.0, 0.0, 0.0, 0.0),
+            ],
+        ];
+        SlipModel {
+            params,
+            inv_mass,
+            jacobian,
+        }
+    }
+
+    /// Its parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    fn apply(&self, v: &mut Vector5<f64>, wheel: usize, impulse: &Vector2<f64>) {
+        let j = &self.jacobian[wheel];
+        let generalized = j[0].transpose() * impulse.x + j[1].transpose() * impulse.y;
+        *v += self.inv_mass * generalized;
+    }
+
+    fn contact_velocity(&self, v: &Vector5<f64>, wheel: usize) -> Vector2<f64> {
+        let j = &self.jacobian[wheel];
+        Vector2::new((j[0] * v)[0], (j[1] * v)[0])
+    }
+
+    /// The stick solution from the free velocity: per-wheel impulses that zero every contact
+    /// velocity, the lateral impulse shared in proportion to `normal`.
+    fn stick_impulses(&self, v_free: &Vector5<f64>, normal: [f64; 2]) -> [Vector2<f64>; 2] {
+        let total = (normal[0] + normal[1]).max(1e-12);
+        let share = [normal[0] / total, normal[1] / total];
+        // Rows: x of right, x of left, the common lateral row weighted by the shares.
+        let j = &self.jacobian;
+        let lateral = j[0][1];
+        let rows = [j[0][0], j[1][0], lateral];
+        let mut k = Matrix3::zeros();
+        let mut rhs = Vector3::zeros();
+        for (a, ra) in rows.iter().enumerate() {
+            rhs[a] = -(ra * v_free)[0];
+            for (b, rb) in rows.iter().enumerate() {
+                k[(a, b)] = (ra * self.inv_mass * rb.transpose())[0];
+            }
+        }
+        let l = k.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+        [
+            Vector2::new(l[0], l[2] * share[0]),
+            Vector2::new(l[1], l[2] * share[1]),
+        ]
+    }
+
+    /// The traction the no-slip model needs at `state` under `torque` (N), without stepping.
+    pub fn required_traction(
+        &self,
+        state: &State,
+        torque: [f64; 2],
+        normal: [f64; 2],
+        dt: f64,
+    ) -> [Vector2<f64>; 2] {
+        let v_free =
+            state.velocity + self.inv_mass * self.params.free_forces(&state.velocity, torque) * dt;
+        self.stick_impulses(&v_free, normal).map(|l| l / dt)
+    }
+
+    /// One step of length `dt` under `torque` with normal loads `normal` (N) and friction
+    /// `friction` per wheel.
+    pub fn step(
+        &self,
+        state: &State,
+        torque: [f64; 2],
+        normal: [f64; 2],
+        friction: [Friction; 2],
+        dt: f64,
+    ) -> Step {
+        let v0 = state.velocity;
+        let v_free = v0 + self.inv_mass * self.params.free_forces(&v0, torque) * dt;
+        let stick = self.stick_impulses(&v_free, normal);
+        let stick_traction = stick.map(|l| l / dt);
+        let sticks = (0..2).all(|i| stick[i].norm() <= friction[i].mu_static * normal[i] * dt);
+        let (impulse, slipping) = if sticks {
+            (stick, [false, false])
+        } else {
+            self.slip_solve(&v_free, stick, normal, friction, dt)
+        };
+        let mut v = v_free;
+        for (i, l) in impulse.iter().enumerate() {
+            self.apply(&mut v, i, l);
+        }
+        let mut next = State {
+            velocity: v,
+            ..*state
+        };
+        next.advance_pose(dt);
+        Step {
+            state: next,
+            traction: impulse.map(|l| l / dt),
+            slipping,
+            stick_traction,
+        }
+    }
+
+    fn slip_solve(
+        &self,
+        v_free: &Vector5<f64>,
+        start: [Vector2<f64>; 2],
+        normal: [f64; 2],
+        friction: [Friction; 2],
+        dt: f64,
+    ) -> ([Vector2<f64>; 2], [bool; 2]) {
+        let blocks: [Matrix2<f64>; 2] = [0, 1].map(|i| {
+            let j = &self.jacobian[i];
+            let mut k = Matrix2::zeros();
+            for a in 0..2 {
+                for b in 0..2 {
+                    k[(a, b)] = (j[a] * self.inv_mass * j[b].transpose())[0];
+                }
+            }
+            k.try_inverse().unwrap_or_else(Matrix2::zeros)
+        });
+        let mut sliding = [0, 1].map(|i| start[i].norm() > friction[i].mu_static * normal[i] * dt);
+        let mut impulse = [0, 1].map(|i| {
+            let cap = if sliding[i] {
+                friction[i].mu_kinetic
+            } else {
+                friction[i].mu_static
+            } * normal[i]
+                * dt;
+            cap_magnitude(start[i], cap)
+        });
+        let mut v = *v_free;
+        for (i, l) in impulse.iter().enumerate() {
+            self.apply(&mut v, i, l);
+        }
+        for _ in 0..SWEEPS {
+            for i in 0..2 {
+                let c = self.contact_velocity(&v, i);
+                let wanted = impulse[i] - blocks[i] * c;
+                let static_cap = friction[i].mu_static * normal[i] * dt;
+                if wanted.norm() > static_cap {
+                    sliding[i] = true;
+                }
+                let cap = if sliding[i] {
+                    friction[i].mu_kinetic * normal[i] * dt
+                } else {
+                    static_cap
+                };
+                let new = cap_magnitude(wanted, cap);
+                self.apply(&mut v, i, &(new - impulse[i]));
+                impulse[i] = new;
+            }
+        }
+        (impulse, sliding)
+    }
+}
+
+fn cap_magnitude(v: Vector2<f64>, cap: f64) -> Vector2<f64> {
+    let n = v.norm();
+    if n > cap && n > 0.0 { v * (cap / n) } else { v }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analytic::rolling;
+
+    fn params() -> Params {
+        Params {
+            mass: 10.2,
+            com_offset: -0.0435,
+            com_height: 0.0915,
+            yaw_inertia_com: 0.11,
+            wheel_inertia: 0.002,
+            wheel_radius: 0.0635,
+            half_track: 0.1,
+            caster_x: -0.22,
+            gravity: 9.81,
+        }
+    }
+
+    #[test]
+    fn rolling_and_slip_models_agree_when_no_wheel_slips() {
+        let p = params();
+        let model = SlipModel::new(p);
+        let f = Friction {
+            mu_static: 0.7,
+            mu_kinetic: 0.7,
+        };
+        let spin = rolling::rolling_spin(&p, 0.5, 0.2);
+        let mut a = State {
+            velocity: Vector5::new(0.5, 0.0, 0.2, spin[0], spin[1]),
+            ..Default::default()
+        };
+        let mut b = a;
+        let dt = 1e-3;
+        for k in 0..5000 {
+            let t = k as f64 * dt;
+            let torque = [0.2 * (t * 1.3).sin(), 0.15 * (t * 0.7).cos()];
+            a = rolling::step(&p, &a, torque, dt);
+            let s = model.step(&b, torque, [40.0, 40.0], [f, f], dt);
+            assert!(!s.slipping[0] && !s.slipping[1]);
+            b = s.state;
+        }
+        let dpos = (a.x - b.x).hypot(a.y - b.y);
+        assert!(dpos < 1e-6, "positions differ by {dpos:e} m");
+        assert!((a.velocity - b.velocity).norm() < 1e-6);
+    }
+
+    #[test]
+    fn torque_above_the_traction_limit_slips_at_kinetic_friction() {
+        let p = params();
+        let model = SlipModel::new(p);
+        let f = Friction {
+            mu_static: 0.2,
+            mu_kinetic: 0.15,
+        };
+        let n = 40.0;
+        let limit = 0.2 * n * p.wheel_radius;
+        let mut s = State::default();
+        let mut last = None;
+        for _ in 0..200 {
+            let r = model.step(&s, [3.0 * limit, 3.0 * limit], [n, n], [f, f], 1e-3);
+            s = r.state;
+            last = Some(r);
+        }
+        let r = last.unwrap();
+        assert!(r.slipping[0] && r.slipping[1]);
+        for t in r.traction {
+            assert!(
+                (t.norm() - 0.15 * n).abs() < 1e-6,
+                "traction {} N",
+                t.norm()
+            );
+        }
+        let (sx, _) = s.slip(&p, 0);
+        assert!(sx > 0.1, "slip velocity {sx} m/s");
+    }
+}
