@@ -51,6 +51,21 @@ enum Command {
         #[arg(long)]
         print_summary: bool,
     },
+    /// Run one scene with the analytic slip models beside the physics (twin and predictor):
+    /// as `run`, plus analytic columns in the CSV and plots, and <out>/<scene>.compare.json.
+    Compare {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Override a scene value (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Write no .rrd recording.
+        #[arg(long)]
+        no_rrd: bool,
+    },
     /// Measure steps per second: raw Rapier stepping, the closed loop, and the closed loop with
     /// recording at the scene's record rate.
     Bench {
@@ -131,6 +146,35 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 twmr_sim::sim::Status::Interrupted => ExitCode::from(130),
                 _ => ExitCode::SUCCESS,
             })
+        }
+        Command::Compare {
+            scene,
+            out,
+            mut overrides,
+            no_rrd,
+        } => {
+            overrides.push("analytic.enabled=true".into());
+            let scene = Scene::load(&scene, &overrides)?;
+            let model = load_robot(&scene)?;
+            let options = RunOptions {
+                out_dir: out,
+                rrd: !no_rrd,
+                ..RunOptions::default()
+            };
+            let report = run_scene(&scene, &model, &options, &AtomicBool::new(false))?;
+            if let Some((c, path)) = &report.comparison {
+                eprintln!(
+                    "{}: {}; slip onset physics {:?} s, slip model {:?} s, paper criterion {:?} s; twin divergence {:?}",
+                    scene.name,
+                    report.summary.status.name(),
+                    c.onset_physics,
+                    c.onset_predict,
+                    c.onset_paper,
+                    c.twin_divergence
+                );
+                eprintln!("wrote {}", path.display());
+            }
+            Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
             scene,

@@ -197,6 +197,22 @@ pub struct WheelModel {
     pub max_speed: f64,
 }
 
+impl WheelModel {
+    /// The torque its motor delivers for a `requested` torque at spin rate `spin` (rad/s):
+    /// clamped to the peak torque, and when driving in the direction of spin, reduced along
+    /// the DC motor's linear torque–speed line τ ≤ τ_peak (1 − |γ̇|/γ̇_max). Braking torque is
+    /// available up to the peak.
+    pub fn motor_torque(&self, requested: f64, spin: f64) -> f64 {
+        let tau = requested.clamp(-self.peak_torque, self.peak_torque);
+        if tau * spin > 0.0 {
+            let available = self.peak_torque * (1.0 - spin.abs() / self.max_speed).max(0.0);
+            tau.clamp(-available, available)
+        } else {
+            tau
+        }
+    }
+}
+
 /// The passive caster.
 #[derive(Debug, Clone)]
 pub struct CasterModel {

@@ -7,6 +7,7 @@ use std::sync::atomic::AtomicBool;
 
 use anyhow::Context;
 
+use crate::metrics::SlipComparison;
 use crate::record::{CsvRecorder, RerunRecorder, RerunSinks, Summary};
 use crate::robot::RobotModel;
 use crate::scene::Scene;
@@ -53,6 +54,9 @@ pub struct RunReport {
     pub csv_path: Option<PathBuf>,
     /// `<out>/<scene>.summary.json`.
     pub summary_path: PathBuf,
+    /// Analytic vs physics slip, when the analytic models ran (also written to
+    /// `<out>/<scene>.compare.json`).
+    pub comparison: Option<(SlipComparison, PathBuf)>,
 }
 
 /// Output paths of a scene in a directory.
@@ -92,6 +96,7 @@ pub fn run_scene(
     let (rrd_path, csv_path, summary_path) = output_paths(&options.out_dir, scene);
     // A stale summary must not vouch for the files this run is about to replace.
     let _ = std::fs::remove_file(&summary_path);
+    let _ = std::fs::remove_file(options.out_dir.join(format!("{}.compare.json", scene.name)));
 
     let mut sim = Simulation::new(scene, model);
     let sinks = RerunSinks {
@@ -110,7 +115,7 @@ pub fn run_scene(
         None
     };
     let mut csv = if options.csv {
-        Some(CsvRecorder::create(&csv_path)?)
+        Some(CsvRecorder::create(&csv_path, scene.analytic.enabled)?)
     } else {
         None
     };
@@ -130,7 +135,15 @@ pub fn run_scene(
     };
 
     let every = scene.steps_per_record();
+    let threshold = scene.physics.slip_threshold;
+    let mut comparison = scene
+        .analytic
+        .enabled
+        .then(|| SlipComparison::new(scene.physics.dt, threshold));
     let result = sim.run(interrupt, |sample, world, last| -> anyhow::Result<()> {
+        if let Some(c) = comparison.as_mut() {
+            c.add(sample, threshold);
+        }
         if sample.step.is_multiple_of(every) || last {
             if let Some(r) = rerun.as_mut() {
                 r.push(sample, &world.body_poses())?;
@@ -164,8 +177,18 @@ pub fn run_scene(
             .round() as usize,
         sim.metrics().clone(),
     );
+    let comparison = match comparison {
+        Some(c) => {
+            let path = options.out_dir.join(format!("{}.compare.json", scene.name));
+            std::fs::write(&path, serde_json::to_string_pretty(&c)?)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            Some((c, path))
+        }
+        None => None,
+    };
     summary.write(&summary_path)?;
     Ok(RunReport {
+        comparison,
         summary,
         rrd_path: options.rrd.then_some(rrd_path),
         csv_path: options.csv.then_some(csv_path),

@@ -66,6 +66,39 @@ pub struct Scene {
     /// What to record, and how often.
     #[serde(default)]
     pub record: RecordSpec,
+    /// The analytic models beside the physics.
+    #[serde(default)]
+    pub analytic: AnalyticSpec,
+}
+
+/// The analytic models run beside the physics (`twmr compare` turns them on).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalyticSpec {
+    /// Run the twin and the predictors every step.
+    pub enabled: bool,
+    /// Normal loads of the predictor: "measured" (contact forces) or "model" (statics plus
+    /// load transfer). The twin always uses the model's.
+    pub normal_force: AnalyticNormals,
+}
+
+impl Default for AnalyticSpec {
+    fn default() -> Self {
+        AnalyticSpec {
+            enabled: false,
+            normal_force: AnalyticNormals::Measured,
+        }
+    }
+}
+
+/// Normal-load source of the analytic predictor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnalyticNormals {
+    /// The physics' contact normal forces.
+    Measured,
+    /// Statics plus load transfer.
+    Model,
 }
 
 /// Which URDF, and which of its joints and links play which role.

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::Serialize;
 
+use crate::analytic::beside::{AnalyticSample, Beside};
 use crate::control::{Command, Controller};
 use crate::metrics::Metrics;
 use crate::physics::{Measurement, World};
@@ -58,6 +59,8 @@ pub struct Sample {
     pub applied_torque: [f64; 2],
     /// Whether each wheel slips: in contact and |slip velocity| above the threshold.
     pub slipping: [bool; 2],
+    /// The analytic models' view of the same instant, when they run.
+    pub analytic: Option<AnalyticSample>,
 }
 
 impl Sample {
@@ -85,6 +88,7 @@ pub struct Simulation {
     lift_off: [f64; 2],
     metrics: Metrics,
     status: Option<Status>,
+    analytic: Option<Beside>,
 }
 
 impl Simulation {
@@ -105,8 +109,23 @@ impl Simulation {
             lift_off: [0.0; 2],
             metrics: Metrics::new(scene.physics.dt),
             status: None,
+            analytic: None,
             scene: scene.clone(),
         }
+        .with_analytic(scene.analytic.enabled, model)
+    }
+
+    fn with_analytic(mut self, enabled: bool, model: &RobotModel) -> Self {
+        if enabled {
+            self.analytic = Some(Beside::new(
+                model,
+                self.world.surface(),
+                self.scene.physics.gravity,
+                self.scene.analytic.normal_force == crate::scene::AnalyticNormals::Measured,
+                self.scene.physics.slip_threshold,
+            ));
+        }
+        self
     }
 
     /// The physics world.
@@ -154,6 +173,11 @@ impl Simulation {
             let w = &measurement.wheels[i];
             w.in_contact && w.slip_speed() > threshold
         });
+        let dt = self.scene.physics.dt;
+        let analytic = self
+            .analytic
+            .as_mut()
+            .map(|a| a.step(&measurement, command.torque, dt));
         let sample = Sample {
             step: self.step,
             t,
@@ -162,6 +186,7 @@ impl Simulation {
             command,
             applied_torque,
             slipping,
+            analytic,
         };
         self.metrics.add(&sample);
         if let Some(status) = self.check(&measurement) {

@@ -8,6 +8,7 @@
 //! of [`Params::mass_matrix`], and the rotating frame the velocity-product forces
 //! (m r (w + d r), −m r u, −m d r u) on (u, w, r).
 
+pub mod beside;
 pub mod rolling;
 pub mod slip;
 

@@ -10,8 +10,9 @@
 //!    step, λ = −(J M⁻¹ Jᵀ)⁻¹ J v*. If each wheel's |λ_i| ≤ μ_s N_i dt, the wheels stick (and
 //!    the step equals the rolling model's exactly: the M-orthogonal projection onto the
 //!    constraints);
-//! 3. slip: otherwise projected Gauss–Seidel on the per-wheel 2×2 blocks, each impulse capped
-//!    at μ_k N_i dt along its solved direction (kinetic friction opposing the slip).
+//! 3. slip: otherwise projected Gauss–Seidel on the per-wheel 2×2 blocks: a sticking wheel
+//!    gets the impulse that zeroes its contact velocity; a sliding one (its stick impulse
+//!    beyond μ_s N_i dt) gets μ_k N_i dt opposing its contact velocity.
 //!
 //! The two wheels' lateral constraints coincide (both contacts lie on the axle), so in the
 //! stick solve the lateral impulse is one unknown, shared in proportion to the normal loads.
@@ -49,6 +50,8 @@ pub struct SlipModel {
     params: Params,
     inv_mass: Matrix5<f64>,
     jacobian: [[RowVector5<f64>; 2]; 2],
+    /// K_ii = J_i M⁻¹ J_iᵀ: contact velocity change per unit impulse at wheel i.
+    block_mass: [Matrix2<f64>; 2],
 }
 
 /// Gauss–Seidel sweeps of the slip solve.
@@ -73,10 +76,21 @@ impl SlipModel {
                 RowVector5::new(0.0, 1.0, 0.0, 0.0, 0.0),
             ],
         ];
+        let block_mass = [0, 1].map(|i| {
+            let j: &[RowVector5<f64>; 2] = &jacobian[i];
+            let mut k = Matrix2::zeros();
+            for a in 0..2 {
+                for b in 0..2 {
+                    k[(a, b)] = (j[a] * inv_mass * j[b].transpose())[0];
+                }
+            }
+            k
+        });
         SlipModel {
             params,
             inv_mass,
             jacobian,
+            block_mass,
         }
     }
 
@@ -178,16 +192,9 @@ impl SlipModel {
         friction: [Friction; 2],
         dt: f64,
     ) -> ([Vector2<f64>; 2], [bool; 2]) {
-        let blocks: [Matrix2<f64>; 2] = [0, 1].map(|i| {
-            let j = &self.jacobian[i];
-            let mut k = Matrix2::zeros();
-            for a in 0..2 {
-                for b in 0..2 {
-                    k[(a, b)] = (j[a] * self.inv_mass * j[b].transpose())[0];
-                }
-            }
-            k.try_inverse().unwrap_or_else(Matrix2::zeros)
-        });
+        let blocks: [Matrix2<f64>; 2] = self
+            .block_mass
+            .map(|k| k.try_inverse().unwrap_or_else(Matrix2::zeros));
         let mut sliding = [0, 1].map(|i| start[i].norm() > friction[i].mu_static * normal[i] * dt);
         let mut impulse = [0, 1].map(|i| {
             let cap = if sliding[i] {
@@ -205,17 +212,26 @@ impl SlipModel {
         for _ in 0..SWEEPS {
             for i in 0..2 {
                 let c = self.contact_velocity(&v, i);
-                let wanted = impulse[i] - blocks[i] * c;
                 let static_cap = friction[i].mu_static * normal[i] * dt;
+                // Stick: the impulse that zeroes this contact's velocity.
+                let wanted = impulse[i] - blocks[i] * c;
                 if wanted.norm() > static_cap {
                     sliding[i] = true;
                 }
-                let cap = if sliding[i] {
-                    friction[i].mu_kinetic * normal[i] * dt
+                let new = if sliding[i] {
+                    // Slide: kinetic friction opposing the contact velocity the other
+                    // impulses leave (maximum dissipation), not along the stick solution —
+                    // which tilts with the anisotropic effective mass.
+                    let c_free = c - self.block_mass[i] * impulse[i];
+                    let n = c_free.norm();
+                    if n > 1e-12 {
+                        -c_free * (friction[i].mu_kinetic * normal[i] * dt / n)
+                    } else {
+                        cap_magnitude(wanted, friction[i].mu_kinetic * normal[i] * dt)
+                    }
                 } else {
-                    static_cap
+                    wanted
                 };
-                let new = cap_magnitude(wanted, cap);
                 self.apply(&mut v, i, &(new - impulse[i]));
                 impulse[i] = new;
             }

@@ -84,8 +84,7 @@ struct WheelHandles {
     collider: ColliderHandle,
     drive_axis_in_body: Vec3,
     radius: f64,
-    peak_torque: f64,
-    max_speed: f64,
+    motor: crate::robot::WheelModel,
 }
 
 /// Tangential contact speed below which a contact counts as sticking and gets μ_s; above,
@@ -368,8 +367,7 @@ impl World {
                 collider: wheel_colliders[side].expect("every wheel body gets a collider"),
                 drive_axis_in_body: v3(&w.drive_axis_in_body),
                 radius: w.radius,
-                peak_torque: w.peak_torque,
-                max_speed: w.max_speed,
+                motor: w.clone(),
             }
         };
         let wheels = [wheel_handles(0), wheel_handles(1)];
@@ -398,9 +396,8 @@ impl World {
         self.dt
     }
 
-    /// The torque each motor can deliver given its speed: clamped to the peak torque, and when
-    /// driving in the direction of spin, reduced along the DC motor's linear torque–speed line
-    /// τ ≤ τ_peak (1 − |γ̇|/γ̇_max). Braking torque is available up to the peak.
+    /// The torque each motor delivers for `requested` at its wheel's current spin rate
+    /// ([`crate::robot::WheelModel::motor_torque`]).
     pub fn motor_torque(&self, requested: [f64; 2]) -> [f64; 2] {
         let chassis_angvel = self.physics.bodies[self.chassis].angvel();
         let mut out = [0.0; 2];
@@ -408,12 +405,7 @@ impl World {
             let body = &self.physics.bodies[w.body];
             let axis = body.rotation() * w.drive_axis_in_body;
             let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
-            let mut tau = requested[i].clamp(-w.peak_torque, w.peak_torque);
-            if tau * spin > 0.0 {
-                let available = w.peak_torque * (1.0 - spin.abs() / w.max_speed).max(0.0);
-                tau = tau.clamp(-available, available);
-            }
-            out[i] = tau;
+            out[i] = w.motor.motor_torque(requested[i], spin);
         }
         out
     }

@@ -337,6 +337,142 @@ fn wheel_specs() -> Vec<Spec> {
     ]
 }
 
+fn analytic_specs() -> Vec<Spec> {
+    use Accessor::Wheel as W;
+    fn a(s: &Sample) -> crate::analytic::beside::AnalyticSample {
+        s.analytic.unwrap_or_default()
+    }
+    vec![
+        (
+            "twin_slip_long",
+            "m/s",
+            Some("slip_velocity"),
+            "open-loop twin: s_x",
+            W(|s, i| a(s).twin_slip[i].0),
+        ),
+        (
+            "twin_slip_lat",
+            "m/s",
+            Some("slip_velocity"),
+            "open-loop twin: s_y",
+            W(|s, i| a(s).twin_slip[i].1),
+        ),
+        (
+            "predicted_slip_long",
+            "m/s",
+            Some("slip_velocity"),
+            "slip model from the last measured state: s_x",
+            W(|s, i| a(s).predicted_slip[i].0),
+        ),
+        (
+            "predicted_slip_lat",
+            "m/s",
+            Some("slip_velocity"),
+            "slip model from the last measured state: s_y",
+            W(|s, i| a(s).predicted_slip[i].1),
+        ),
+        (
+            "twin_traction_long",
+            "N",
+            Some("friction_force"),
+            "twin traction along the heading",
+            W(|s, i| a(s).twin_traction[i].0),
+        ),
+        (
+            "predicted_traction_long",
+            "N",
+            Some("friction_force"),
+            "predicted traction along the heading",
+            W(|s, i| a(s).predicted_traction[i].0),
+        ),
+        (
+            "twin_normal_force",
+            "N",
+            Some("normal_force"),
+            "twin normal load (statics + load transfer)",
+            W(|s, i| a(s).twin_normal[i]),
+        ),
+        (
+            "predicted_slipping",
+            "1",
+            None,
+            "1 if the slip model predicts slip",
+            W(|s, i| f64::from(u8::from(a(s).predicted_slipping[i]))),
+        ),
+        (
+            "required_traction",
+            "N",
+            None,
+            "|λ|: traction the no-slip model needs",
+            W(|s, i| a(s).required_traction[i]),
+        ),
+        (
+            "no_slip_margin",
+            "N",
+            None,
+            "μ_s N − |λ|; < 0 predicts slip",
+            W(|s, i| a(s).margin[i]),
+        ),
+        (
+            "paper_limit",
+            "N*m",
+            None,
+            "eq. (33)–(35) torque limit",
+            W(|s, i| a(s).paper_limit[i]),
+        ),
+        (
+            "paper_predicts_slip",
+            "1",
+            None,
+            "1 if |τ| > eq. (33)–(35) limit",
+            W(|s, i| f64::from(u8::from(s.applied_torque[i].abs() > a(s).paper_limit[i]))),
+        ),
+    ]
+}
+
+/// All columns, in CSV order: robot-wide first, then each wheel quantity for right and left;
+/// with `analytic`, the analytic models' columns too.
+pub fn columns_with(analytic: bool) -> Vec<Column> {
+    let mut out = columns();
+    if analytic {
+        out.extend(expand(analytic_specs()));
+        out.push(Column {
+            name: "twin_x".into(),
+            unit: "m",
+            plot: None,
+            description: "open-loop twin: Q",
+            accessor: Accessor::Robot(|s| s.analytic.map_or(f64::NAN, |a| a.twin.x)),
+            wheel: 0,
+        });
+        out.push(Column {
+            name: "twin_y".into(),
+            unit: "m",
+            plot: None,
+            description: "open-loop twin: Q",
+            accessor: Accessor::Robot(|s| s.analytic.map_or(f64::NAN, |a| a.twin.y)),
+            wheel: 0,
+        });
+    }
+    out
+}
+
+fn expand(specs: Vec<Spec>) -> Vec<Column> {
+    let mut out = Vec::new();
+    for (name, unit, plot, description, accessor) in specs {
+        for (wheel, side) in crate::robot::Side::BOTH.iter().enumerate() {
+            out.push(Column {
+                name: format!("{name}_{}", side.name()),
+                unit,
+                plot,
+                description,
+                accessor,
+                wheel,
+            });
+        }
+    }
+    out
+}
+
 /// All columns, in CSV order: robot-wide first, then each wheel quantity for right and left.
 pub fn columns() -> Vec<Column> {
     let mut out: Vec<Column> = robot_specs()
@@ -350,17 +486,6 @@ pub fn columns() -> Vec<Column> {
             wheel: 0,
         })
         .collect();
-    for (name, unit, plot, description, accessor) in wheel_specs() {
-        for (wheel, side) in crate::robot::Side::BOTH.iter().enumerate() {
-            out.push(Column {
-                name: format!("{name}_{}", side.name()),
-                unit,
-                plot,
-                description,
-                accessor,
-                wheel,
-            });
-        }
-    }
+    out.extend(expand(wheel_specs()));
     out
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
-use super::columns::{Column, columns};
+use super::columns::{Column, columns_with};
 use crate::sim::Sample;
 
 /// Writes samples to a CSV file.
@@ -19,11 +19,11 @@ pub struct CsvRecorder {
 
 impl CsvRecorder {
     /// Creates the file and writes the header.
-    pub fn create(path: &Path) -> anyhow::Result<Self> {
+    pub fn create(path: &Path, analytic: bool) -> anyhow::Result<Self> {
         let file =
             File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
         let mut writer = csv::Writer::from_writer(BufWriter::new(file));
-        let columns = columns();
+        let columns = columns_with(analytic);
         writer.write_record(columns.iter().map(Column::header))?;
         Ok(CsvRecorder {
             writer,

@@ -10,7 +10,7 @@ use rerun::blueprint::{
 };
 use rerun::{Color, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
-use super::columns::{Column, columns};
+use super::columns::{Column, columns_with};
 use crate::robot::{RobotModel, Shape};
 use crate::scene::Scene;
 use crate::sim::Sample;
@@ -216,7 +216,7 @@ impl RerunRecorder {
             )?;
         }
 
-        let columns = columns();
+        let columns = columns_with(scene.analytic.enabled);
         let plotted: Vec<usize> = columns
             .iter()
             .enumerate()

@@ -1,0 +1,114 @@
+//! The analytic slip model beside the contact physics, fed the same torques.
+
+use std::path::Path;
+
+use twmr_sim::analytic::beside::Beside;
+use twmr_sim::physics::World;
+use twmr_sim::robot::RobotModel;
+use twmr_sim::scene::Scene;
+
+fn setup(overrides: &[&str]) -> (Scene, RobotModel) {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load(Path::new("scenes/circle.toml"), &o).unwrap();
+    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).unwrap();
+    (scene, model)
+}
+
+#[test]
+fn twin_follows_the_physics_when_no_wheel_slips() {
+    // μ = 0.7, torques well under μNR = 1.78 N·m, driving backward (the directionally stable
+    // way for this robot) with a slowly varying turn.
+    let (scene, model) = setup(&["ground.mu=0.7"]);
+    let mut world = World::new(&model, &scene);
+    for _ in 0..300 {
+        world.step([0.0, 0.0]);
+    }
+    let mut beside = Beside::new(&model, world.surface(), scene.physics.gravity, true, 0.01);
+    let dt = world.dt();
+    let start = world.measure();
+    let mut max_slip: f64 = 0.0;
+    let mut max_twin_slip: f64 = 0.0;
+    let mut last = None;
+    for k in 0..10_000 {
+        let t = k as f64 * dt;
+        let turn = 0.02 * (0.5 * t).sin();
+        let command = [-0.08 + turn, -0.08 - turn];
+        let torque = world.motor_torque(command);
+        let m = world.measure();
+        let a = beside.step(&m, command, dt);
+        if k > 10 {
+            for i in 0..2 {
+                max_slip = max_slip.max(m.wheels[i].slip_speed());
+                max_twin_slip = max_twin_slip.max(a.twin_slip[i].0.hypot(a.twin_slip[i].1));
+            }
+        }
+        world.step(torque);
+        last = Some((m, a));
+    }
+    let (m, a) = last.unwrap();
+    let travelled = (m.x - start.x).hypot(m.y - start.y);
+    let divergence = (a.twin.x - m.x).hypot(a.twin.y - m.y);
+    assert!(travelled > 3.0, "travelled {travelled:.2} m");
+    assert!(max_slip < 1e-3, "physics slip {max_slip:e} m/s");
+    assert!(max_twin_slip < 1e-3, "twin slip {max_twin_slip:e} m/s");
+    assert!(
+        divergence < 0.01 * travelled,
+        "twin {divergence:.4} m from the physics after {travelled:.2} m"
+    );
+}
+
+#[test]
+fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
+    // μ = 0.2: μNR ≈ 0.51 N·m per wheel; a step to 1.5 N·m at t = 0.5 s (driving backward).
+    let (scene, model) = setup(&["ground.mu=0.2"]);
+    let mut world = World::new(&model, &scene);
+    for _ in 0..300 {
+        world.step([0.0, 0.0]);
+    }
+    let threshold = scene.physics.slip_threshold;
+    let mut beside = Beside::new(
+        &model,
+        world.surface(),
+        scene.physics.gravity,
+        true,
+        threshold,
+    );
+    let dt = world.dt();
+    let (mut onset_physics, mut onset_model) = (None, None);
+    let mut steady = Vec::new();
+    for k in 0..1500 {
+        let t = k as f64 * dt;
+        let tau = if t >= 0.5 { -1.5 } else { 0.0 };
+        let torque = world.motor_torque([tau, tau]);
+        let m = world.measure();
+        let a = beside.step(&m, [tau, tau], dt);
+        let physics_slips = m.wheels[0].in_contact && m.wheels[0].slip_speed() > threshold;
+        let model_slips = a.twin_slip[0].0.hypot(a.twin_slip[0].1) > threshold;
+        if physics_slips && onset_physics.is_none() {
+            onset_physics = Some(t);
+        }
+        if model_slips && onset_model.is_none() {
+            onset_model = Some(t);
+        }
+        if (1.0..1.2).contains(&t) {
+            steady.push((m.wheels[0].slip_long, a.twin_slip[0].0));
+        }
+        world.step(torque);
+    }
+    let (p, m) = (
+        onset_physics.expect("physics slips"),
+        onset_model.expect("model slips"),
+    );
+    assert!(
+        (p - m).abs() <= 0.020,
+        "onset physics {p:.3} s, model {m:.3} s"
+    );
+    let n = steady.len() as f64;
+    let physics = steady.iter().map(|s| s.0).sum::<f64>() / n;
+    let model_slip = steady.iter().map(|s| s.1).sum::<f64>() / n;
+    assert!(physics.abs() > 0.05, "physics steady slip {physics:.4} m/s");
+    assert!(
+        (physics - model_slip).abs() / physics.abs() < 0.10,
+        "steady slip: physics {physics:.4} m/s, model {model_slip:.4} m/s"
+    );
+}
