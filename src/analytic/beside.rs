@@ -144,7 +144,13 @@ impl Beside {
             [l[0], l[1]]
         };
         let friction = self.friction(&measured);
-        let predict_step = self.model.step(&measured, applied, normal, friction, dt);
+        let keep = [0, 1].map(|i| {
+            let (sx, sy) = measured.slip(&p, i);
+            sx.hypot(sy) < self.threshold
+        });
+        let predict_step = self
+            .model
+            .step_keeping(&measured, applied, normal, friction, dt, keep);
         let required = predict_step.stick_traction.map(|f| f.norm());
         let margin = [0, 1].map(|i| friction[i].mu_static * normal[i] - required[i]);
         let (m_w, r) = (self.wheel_mass, p.wheel_radius);

@@ -112,17 +112,23 @@ impl SlipModel {
 
     /// The stick solution from the free velocity: per-wheel impulses that zero every contact
     /// velocity, the lateral impulse shared in proportion to `normal`.
-    fn stick_impulses(&self, v_free: &Vector5<f64>, normal: [f64; 2]) -> [Vector2<f64>; 2] {
+    fn stick_impulses(
+        &self,
+        v_free: &Vector5<f64>,
+        normal: [f64; 2],
+        target: &[Vector2<f64>; 2],
+    ) -> [Vector2<f64>; 2] {
         let total = (normal[0] + normal[1]).max(1e-12);
         let share = [normal[0] / total, normal[1] / total];
         // Rows: x of right, x of left, the common lateral row weighted by the shares.
         let j = &self.jacobian;
         let lateral = j[0][1];
         let rows = [j[0][0], j[1][0], lateral];
+        let goals = [target[0].x, target[1].x, (target[0].y + target[1].y) / 2.0];
         let mut k = Matrix3::zeros();
         let mut rhs = Vector3::zeros();
         for (a, ra) in rows.iter().enumerate() {
-            rhs[a] = -(ra * v_free)[0];
+            rhs[a] = goals[a] - (ra * v_free)[0];
             for (b, rb) in rows.iter().enumerate() {
                 k[(a, b)] = (ra * self.inv_mass * rb.transpose())[0];
             }
@@ -134,21 +140,8 @@ impl SlipModel {
         ]
     }
 
-    /// The traction the no-slip model needs at `state` under `torque` (N), without stepping.
-    pub fn required_traction(
-        &self,
-        state: &State,
-        torque: [f64; 2],
-        normal: [f64; 2],
-        dt: f64,
-    ) -> [Vector2<f64>; 2] {
-        let v_free =
-            state.velocity + self.inv_mass * self.params.free_forces(&state.velocity, torque) * dt;
-        self.stick_impulses(&v_free, normal).map(|l| l / dt)
-    }
-
     /// One step of length `dt` under `torque` with normal loads `normal` (N) and friction
-    /// `friction` per wheel.
+    /// `friction` per wheel. A sticking wheel ends the step with zero contact velocity.
     pub fn step(
         &self,
         state: &State,
@@ -157,15 +150,42 @@ impl SlipModel {
         friction: [Friction; 2],
         dt: f64,
     ) -> Step {
+        self.step_keeping(state, torque, normal, friction, dt, [false, false])
+    }
+
+    /// As [`Self::step`], but a wheel with `keep[i]` that sticks keeps the contact velocity it
+    /// starts with instead of being brought to zero in one step.
+    ///
+    /// NOTE: a state measured from the contact physics carries contact velocities of a few
+    /// mm/s that soft contacts allow while rolling. Zeroing them within one 1 ms step takes
+    /// forces of m·(1 mm/s)/(1 ms) ≈ 10 N — as much as the traction itself — so the predictor
+    /// keeps residuals below the slip threshold: it asks what the dynamics need, not what a
+    /// one-step correction of sensor-level noise would.
+    pub fn step_keeping(
+        &self,
+        state: &State,
+        torque: [f64; 2],
+        normal: [f64; 2],
+        friction: [Friction; 2],
+        dt: f64,
+        keep: [bool; 2],
+    ) -> Step {
         let v0 = state.velocity;
+        let target = [0, 1].map(|i| {
+            if keep[i] {
+                self.contact_velocity(&v0, i)
+            } else {
+                Vector2::zeros()
+            }
+        });
         let v_free = v0 + self.inv_mass * self.params.free_forces(&v0, torque) * dt;
-        let stick = self.stick_impulses(&v_free, normal);
+        let stick = self.stick_impulses(&v_free, normal, &target);
         let stick_traction = stick.map(|l| l / dt);
         let sticks = (0..2).all(|i| stick[i].norm() <= friction[i].mu_static * normal[i] * dt);
         let (impulse, slipping) = if sticks {
             (stick, [false, false])
         } else {
-            self.slip_solve(&v_free, stick, normal, friction, dt)
+            self.slip_solve(&v_free, stick, normal, friction, dt, &target)
         };
         let mut v = v_free;
         for (i, l) in impulse.iter().enumerate() {
@@ -191,6 +211,7 @@ impl SlipModel {
         normal: [f64; 2],
         friction: [Friction; 2],
         dt: f64,
+        target: &[Vector2<f64>; 2],
     ) -> ([Vector2<f64>; 2], [bool; 2]) {
         let blocks: [Matrix2<f64>; 2] = self
             .block_mass
@@ -214,7 +235,7 @@ impl SlipModel {
                 let c = self.contact_velocity(&v, i);
                 let static_cap = friction[i].mu_static * normal[i] * dt;
                 // Stick: the impulse that zeroes this contact's velocity.
-                let wanted = impulse[i] - blocks[i] * c;
+                let wanted = impulse[i] - blocks[i] * (c - target[i]);
                 if wanted.norm() > static_cap {
                     sliding[i] = true;
                 }
