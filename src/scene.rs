@@ -246,7 +246,8 @@ pub enum TrajectorySpec {
         /// (ωx, ωy) (rad/s).
         omega: [f64; 2],
     },
-    /// A straight line from `start` along `heading` at constant `speed`.
+    /// A straight line from `start` along `heading` at `speed`, stepping to `speed_after` at
+    /// `step_time` (the position stays continuous; the speed steps).
     Line {
         /// Start point (m).
         start: [f64; 2],
@@ -254,6 +255,12 @@ pub enum TrajectorySpec {
         heading: f64,
         /// m/s.
         speed: f64,
+        /// m/s after `step_time`; absent: `speed` throughout.
+        #[serde(default)]
+        speed_after: Option<f64>,
+        /// s.
+        #[serde(default)]
+        step_time: f64,
     },
 }
 
@@ -630,11 +637,17 @@ impl Scene {
                 start,
                 heading,
                 speed,
+                speed_after,
+                step_time,
             } => {
                 finite("trajectory.start", start[0])?;
                 finite("trajectory.start", start[1])?;
                 finite("trajectory.heading", *heading)?;
                 positive("trajectory.speed", *speed, "(m/s)")?;
+                if let Some(v) = speed_after {
+                    positive("trajectory.speed_after", *v, "(m/s)")?;
+                }
+                non_negative("trajectory.step_time", *step_time, "(s)")?;
             }
         }
         let c = &self.controller;

@@ -99,11 +99,19 @@ impl Trajectory {
                 start,
                 heading,
                 speed,
+                speed_after,
+                step_time,
             } => {
                 let (s, c) = heading.sin_cos();
+                let (distance, v) = match speed_after {
+                    Some(after) if t > step_time => {
+                        (speed * step_time + after * (t - step_time), after)
+                    }
+                    _ => (speed * t, speed),
+                };
                 [
-                    [start[0] + speed * t * c, start[1] + speed * t * s],
-                    [speed * c, speed * s],
+                    [start[0] + distance * c, start[1] + distance * s],
+                    [v * c, v * s],
                     [0.0, 0.0],
                     [0.0, 0.0],
                 ]

@@ -10,7 +10,8 @@ pub struct WheelLimitInput {
     pub mu: f64,
     /// Assumed normal force N (N).
     pub normal_force: f64,
-    /// Desired wheel angular acceleration γ̈_d = (v̇_d ± a ω̇_d)/R (rad/s²), for `traction`.
+    /// Desired wheel angular acceleration γ̈_d = (v̇_d ± a ω̇_d)/R (rad/s²), for `traction`,
+    /// bounded by what the traction can give the robot (μN per wheel on half the mass).
     pub spin_acceleration: f64,
 }
 

@@ -130,10 +130,15 @@ impl Controller {
                 NormalForceSource::Static => self.static_normal[i],
                 NormalForceSource::Measured => m.wheels[i].normal_force.max(0.0),
             };
+            let mu = self.assumed_mu.unwrap_or(m.wheels[i].surface_mu);
+            // The wheel can only spin up as fast as the robot can accelerate on the traction
+            // there is: each wheel pushes its half of the effective mass with at most μN.
+            let reachable = mu * normal_force / (self.plant.mass / 2.0);
             let input = WheelLimitInput {
-                mu: self.assumed_mu.unwrap_or(m.wheels[i].surface_mu),
+                mu,
                 normal_force,
-                spin_acceleration: wheel_accel[i] / self.wheels[i].radius,
+                spin_acceleration: wheel_accel[i].clamp(-reachable, reachable)
+                    / self.wheels[i].radius,
             };
             bounds[i] = limiter::bounds(self.limiter_mode, &self.wheels[i], &input);
             torque[i] = torque[i].clamp(bounds[i][0], bounds[i][1]);
