@@ -62,6 +62,16 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         }
         Ok(n - 1)
     })?;
+    let mut with_analytic = scene.clone();
+    with_analytic.analytic.enabled = true;
+    let analytic = measure("closed loop + analytic twin and predictor", repeat, || {
+        let mut sim = Simulation::new(&with_analytic, model);
+        let mut n = 0;
+        while sim.step().is_some() {
+            n += 1;
+        }
+        Ok(n - 1)
+    })?;
     let dir = tempfile_dir()?;
     let rrd_only = RunOptions {
         out_dir: dir.clone(),
@@ -83,7 +93,7 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         Ok(steps)
     })?;
     let _ = std::fs::remove_dir_all(&dir);
-    Ok(vec![raw, closed, recorded, everything])
+    Ok(vec![raw, closed, analytic, recorded, everything])
 }
 
 fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {

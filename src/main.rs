@@ -194,17 +194,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 scene.record.rate
             );
             let base = results[0].steps_per_second;
-            let mut prev = base;
+            let closed = results[1].steps_per_second;
             for r in &results {
                 println!(
-                    "{:<45} {:>10.0} steps/s  ({:.3} s; cost vs previous {:+.1} %, vs raw {:+.1} %)",
+                    "{:<45} {:>10.0} steps/s  ({:.3} s; {:+.1} % time vs raw, {:.0} % of the closed loop's speed)",
                     r.name,
                     r.steps_per_second,
                     r.seconds,
-                    (prev / r.steps_per_second - 1.0) * 100.0,
                     (base / r.steps_per_second - 1.0) * 100.0,
+                    r.steps_per_second / closed * 100.0,
                 );
-                prev = r.steps_per_second;
             }
             Ok(ExitCode::SUCCESS)
         }

@@ -112,3 +112,61 @@ fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
         "steady slip: physics {physics:.4} m/s, model {model_slip:.4} m/s"
     );
 }
+
+fn compare(scene_file: &str) -> twmr_sim::metrics::SlipComparison {
+    use std::sync::atomic::AtomicBool;
+    use twmr_sim::runner::{RunOptions, load_robot, run_scene};
+    let scene = Scene::load(Path::new(scene_file), &["analytic.enabled=true".into()]).unwrap();
+    let model = load_robot(&scene).unwrap();
+    let dir = std::env::temp_dir().join(format!(
+        "twmr-test-compare-{}-{}",
+        scene.name,
+        std::process::id()
+    ));
+    let options = RunOptions {
+        out_dir: dir.clone(),
+        rrd: false,
+        progress: false,
+        ..RunOptions::default()
+    };
+    let report = run_scene(&scene, &model, &options, &AtomicBool::new(false)).unwrap();
+    let (comparison, path) = report.comparison.expect("analytic side ran");
+    assert!(path.exists());
+    let csv = std::fs::read_to_string(report.csv_path.unwrap()).unwrap();
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains("predicted_slip_long_right [m/s]")
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    comparison
+}
+
+#[test]
+fn slip_scene_slips_in_both_and_the_traction_limiter_prevents_it() {
+    let c = compare("scenes/slip_step.toml");
+    for i in 0..2 {
+        let p = c.onset_physics[i].expect("physics slips on the ice");
+        let m = c.onset_predict[i].expect("the slip model predicts it");
+        assert!(
+            p > 2.9,
+            "slip starts at the speed step, not before: {p:.3} s"
+        );
+        assert!(
+            (p - m).abs() <= 0.020,
+            "onset physics {p:.3} s, model {m:.3} s"
+        );
+    }
+    assert!(
+        c.confusion_predict.true_positive > 1000,
+        "{:?}",
+        c.confusion_predict
+    );
+    let limited = compare("scenes/slip_step_limited.toml");
+    assert_eq!(
+        limited.onset_physics,
+        [None, None],
+        "slip despite the traction limiter"
+    );
+}

@@ -96,8 +96,17 @@ fn p3(v: &Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
+/// The twin's pose, buffered for the ghost.
+struct Ghost {
+    q_in_chassis: Vector3<f64>,
+    q_height: f64,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<rerun::Quaternion>,
+}
+
 /// Buffered Rerun logging of one run.
 pub struct RerunRecorder {
+    ghost: Option<Ghost>,
     stream: RecordingStream,
     columns: Vec<Column>,
     plotted: Vec<usize>,
@@ -188,6 +197,31 @@ impl RerunRecorder {
             }
             body_entities.push(entity);
         }
+        // The analytic twin as a translucent ghost: every body drawn where it sits at rest in
+        // the chassis frame, moved with the twin's planar pose.
+        let ghost = if scene.analytic.enabled {
+            for (b, body) in model.bodies.iter().enumerate() {
+                for (k, visual) in body.visuals.iter().enumerate() {
+                    let mut rgba = visual.rgba;
+                    rgba[3] = 0.3;
+                    log_shape(
+                        &stream,
+                        &format!("world/twin/body_{b}_{k}"),
+                        &visual.shape,
+                        &(body.pose_in_chassis * visual.pose),
+                        color(rgba),
+                    )?;
+                }
+            }
+            Some(Ghost {
+                q_in_chassis: model.q_in_chassis,
+                q_height: model.q_height(),
+                translations: Vec::new(),
+                rotations: Vec::new(),
+            })
+        } else {
+            None
+        };
         // A white spoke on each wheel face, so that spin is visible.
         for w in &model.wheels {
             let axis = w.drive_axis_in_body.into_inner();
@@ -247,6 +281,7 @@ impl RerunRecorder {
         let bodies = model.bodies.len();
         let record_dt = 1.0 / scene.record.rate;
         Ok(RerunRecorder {
+            ghost,
             stream,
             values: vec![Vec::new(); plotted.len()],
             plotted,
@@ -287,6 +322,13 @@ impl RerunRecorder {
             let outward = if i == 0 { -1.0 } else { 1.0 } * self.arrow_offset;
             self.arrow_origins[i].push(p3(&(w.contact_point + axle * outward)));
             self.arrow_vectors[i].push(p3(&(w.contact_force * self.arrow_scale)));
+        }
+        if let Some(g) = self.ghost.as_mut() {
+            let twin = sample.analytic.map(|a| a.twin).unwrap_or_default();
+            let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), twin.theta);
+            let q = Vector3::new(twin.x, twin.y, g.q_height);
+            g.translations.push(p3(&(q - yaw * g.q_in_chassis)));
+            g.rotations.push(quat(&yaw));
         }
         if self.samples_seen.is_multiple_of(self.path_every) {
             let m = &sample.measurement;
@@ -333,6 +375,16 @@ impl RerunRecorder {
                 rerun::Arrows3D::update_fields()
                     .with_origins(self.arrow_origins[i].drain(..))
                     .with_vectors(self.arrow_vectors[i].drain(..))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        if let Some(g) = self.ghost.as_mut() {
+            self.stream.send_columns(
+                "world/twin",
+                [time.clone()],
+                rerun::Transform3D::update_fields()
+                    .with_many_translation(g.translations.drain(..))
+                    .with_many_quaternion(g.rotations.drain(..))
                     .columns_of_unit_batches()?,
             )?;
         }
