@@ -151,6 +151,10 @@ pub struct SlipComparison {
     pub onset_no_slip_margin: [Option<f64>; 2],
     /// First time the paper's criterion (|τ| > eq. 33–35) predicts slip (s).
     pub onset_paper: [Option<f64>; 2],
+    /// Slip-model onset minus physics onset per wheel (s), when both slip.
+    pub onset_difference_predict: [Option<f64>; 2],
+    /// Paper-criterion onset minus physics onset per wheel (s), when both fire.
+    pub onset_difference_paper: [Option<f64>; 2],
     /// Slip model (re-synchronised) vs physics.
     pub confusion_predict: Confusion,
     /// No-slip predictor vs physics.
@@ -183,6 +187,8 @@ impl SlipComparison {
             onset_predict: [None; 2],
             onset_no_slip_margin: [None; 2],
             onset_paper: [None; 2],
+            onset_difference_predict: [None; 2],
+            onset_difference_paper: [None; 2],
             confusion_predict: Confusion::default(),
             confusion_no_slip_margin: Confusion::default(),
             confusion_paper: Confusion::default(),

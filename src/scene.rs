@@ -149,6 +149,7 @@ pub enum WheelShape {
 #[serde(deny_unknown_fields, default)]
 pub struct GroundSpec {
     /// Static friction coefficient μ_s of the ground (plain Coulomb: also μ_k).
+    #[serde(alias = "mu_static")]
     pub mu: f64,
     /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
     pub mu_kinetic: Option<f64>,
@@ -178,6 +179,7 @@ pub struct PatchSpec {
     /// Upper corner (x, y) (m).
     pub max: [f64; 2],
     /// Static friction coefficient μ_s.
+    #[serde(alias = "mu_static")]
     pub mu: f64,
     /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
     #[serde(default)]
