@@ -22,6 +22,10 @@ pub struct AnalyticSample {
     pub twin: State,
     /// Twin slip velocity per wheel (s_x, s_y) (m/s).
     pub twin_slip: [(f64, f64); 2],
+    /// Twin slip ratio per wheel, κ = s_x / max(|R γ̇|, |u_i|, ε).
+    pub twin_slip_ratio: [f64; 2],
+    /// Predicted slip ratio per wheel.
+    pub predicted_slip_ratio: [f64; 2],
     /// Twin traction per wheel (F_x, F_y) in the robot frame (N).
     pub twin_traction: [(f64, f64); 2],
     /// Twin normal loads (N).
@@ -166,11 +170,17 @@ impl Beside {
             None => ([(0.0, 0.0); 2], [(0.0, 0.0); 2]),
         };
         let predicted_slipping = predicted_slip.map(|(x, y)| x.hypot(y) > self.threshold);
+        let predicted_slip_ratio = match self.pending {
+            Some((state, _)) => [state.slip_ratio(&p, 0), state.slip_ratio(&p, 1)],
+            None => [0.0; 2],
+        };
         self.pending = Some((predict_step.state, predict_step.traction));
 
         let sample = AnalyticSample {
             twin,
             twin_slip: [twin.slip(&p, 0), twin.slip(&p, 1)],
+            twin_slip_ratio: [twin.slip_ratio(&p, 0), twin.slip_ratio(&p, 1)],
+            predicted_slip_ratio,
             twin_traction: twin_step.traction.map(|t| (t.x, t.y)),
             twin_normal,
             predicted_slip,

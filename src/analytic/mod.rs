@@ -148,6 +148,20 @@ impl State {
         self.theta += r * dt;
     }
 
+    /// Slip ratio of wheel i, κ = s_x / max(|R γ̇_i|, |u_i|, ε) (the physics' definition).
+    pub fn slip_ratio(&self, p: &Params, i: usize) -> f64 {
+        let y_i = if i == 0 { -p.half_track } else { p.half_track };
+        let v = &self.velocity;
+        let rolling = p.wheel_radius * v[3 + i];
+        let ground = v[0] - v[2] * y_i;
+        let (sx, _) = self.slip(p, i);
+        (sx / rolling
+            .abs()
+            .max(ground.abs())
+            .max(crate::physics::SLIP_RATIO_EPSILON))
+        .clamp(-1.0, 1.0)
+    }
+
     /// Contact-point slip of wheel i (0 = right at y = −a, 1 = left): (s_x, s_y) with
     /// s_x = R γ̇_i − (u − r y_i), s_y = w.
     pub fn slip(&self, p: &Params, i: usize) -> (f64, f64) {

@@ -427,6 +427,41 @@ fn analytic_specs() -> Vec<Spec> {
             "1 if |τ| > eq. (33)–(35) limit",
             W(|s, i| f64::from(u8::from(s.applied_torque[i].abs() > a(s).paper_limit[i]))),
         ),
+        (
+            "twin_slip_ratio",
+            "1",
+            Some("slip_ratio"),
+            "open-loop twin: κ",
+            W(|s, i| a(s).twin_slip_ratio[i]),
+        ),
+        (
+            "predicted_slip_ratio",
+            "1",
+            Some("slip_ratio"),
+            "slip model from the last measured state: κ",
+            W(|s, i| a(s).predicted_slip_ratio[i]),
+        ),
+        (
+            "twin_traction_lat",
+            "N",
+            Some("friction_force"),
+            "twin traction along the axle",
+            W(|s, i| a(s).twin_traction[i].1),
+        ),
+        (
+            "predicted_traction_lat",
+            "N",
+            Some("friction_force"),
+            "predicted traction along the axle",
+            W(|s, i| a(s).predicted_traction[i].1),
+        ),
+        (
+            "no_slip_predicts_slip",
+            "1",
+            None,
+            "1 if the no-slip model needs more than μ_s N",
+            W(|s, i| f64::from(u8::from(a(s).nominal_predicts_slip(i)))),
+        ),
     ]
 }
 
