@@ -21,53 +21,45 @@ struct Cli {
     command: Command,
 }
 
+/// Options shared by `run` and `compare`.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The scene file (TOML), e.g. scenes/circle.toml.
+    scene: PathBuf,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Override a scene value, e.g. --set ground.mu=0.2 --set limiter.mode=traction.
+    /// The value is TOML (0.2, true, "paper", [1, 2]); a bare word is taken as a string.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+    /// Write no .rrd recording.
+    #[arg(long)]
+    no_rrd: bool,
+    /// Write no .csv table.
+    #[arg(long)]
+    no_csv: bool,
+    /// Stream the recording to a running Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy),
+    /// besides the .rrd file unless --no-rrd.
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
+    connect: Option<String>,
+    /// Start a Rerun viewer (the `rerun` program on PATH) and stream to it.
+    #[arg(long)]
+    spawn: bool,
+    /// Print the summary JSON to stdout at the end.
+    #[arg(long)]
+    print_summary: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one scene; write <out>/<scene>.rrd, .csv and .summary.json.
-    Run {
-        /// The scene file (TOML), e.g. scenes/circle.toml.
-        scene: PathBuf,
-        /// Output directory (created if missing).
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override a scene value, e.g. --set ground.mu=0.2 --set limiter.mode=traction.
-        /// The value is TOML (0.2, true, "paper", [1, 2]); a bare word is taken as a string.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// Write no .rrd recording.
-        #[arg(long)]
-        no_rrd: bool,
-        /// Write no .csv table.
-        #[arg(long)]
-        no_csv: bool,
-        /// Stream the recording to a running Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy),
-        /// besides the .rrd file unless --no-rrd.
-        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
-        connect: Option<String>,
-        /// Start a Rerun viewer (the `rerun` program on PATH) and stream to it.
-        #[arg(long)]
-        spawn: bool,
-        /// Print the summary JSON to stdout at the end.
-        #[arg(long)]
-        print_summary: bool,
-    },
+    Run(RunArgs),
     /// Run one scene with the analytic slip models beside the physics (twin and predictor):
     /// as `run`, plus analytic columns in the CSV and plots, and <out>/<scene>.compare.json.
-    Compare {
-        /// The scene file (TOML).
-        scene: PathBuf,
-        /// Output directory (created if missing).
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override a scene value (as for `run`).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        overrides: Vec<String>,
-        /// Write no .rrd recording.
-        #[arg(long)]
-        no_rrd: bool,
-    },
-    /// Measure steps per second: raw Rapier stepping, the closed loop, and the closed loop with
-    /// recording at the scene's record rate.
+    Compare(RunArgs),
+    /// Measure steps per second: raw Rapier stepping, the closed loop, the closed loop with the
+    /// analytic models, and with recording at the scene's record rate.
     Bench {
         /// The scene to measure.
         #[arg(default_value = "scenes/circle_on_path.toml")]
@@ -94,88 +86,8 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Run {
-            scene,
-            out,
-            overrides,
-            no_rrd,
-            no_csv,
-            connect,
-            spawn,
-            print_summary,
-        } => {
-            let scene = Scene::load(&scene, &overrides)?;
-            let model = load_robot(&scene)?;
-            for w in &model.warnings {
-                eprintln!("warning: {}: {w}", model.urdf_path.display());
-            }
-            let interrupt = Arc::new(AtomicBool::new(false));
-            let flag = interrupt.clone();
-            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-                .context("cannot install the Ctrl-C handler")?;
-            let options = RunOptions {
-                out_dir: out,
-                rrd: !no_rrd,
-                connect,
-                spawn,
-                csv: !no_csv,
-                progress: true,
-            };
-            let report = run_scene(&scene, &model, &options, &interrupt)?;
-            let s = &report.summary;
-            let m = &s.metrics;
-            eprintln!(
-                "{}: {} after {:.2} s simulated; RMSE {:.4} m, max error {:.3} m, final error {:.4} m; slip time R/L {:.2}/{:.2} s",
-                s.scene_name,
-                s.status.name(),
-                m.duration,
-                m.rmse_position,
-                m.max_position_error,
-                m.final_position_error,
-                m.slip_time[0],
-                m.slip_time[1],
-            );
-            for p in [&report.rrd_path, &report.csv_path].into_iter().flatten() {
-                eprintln!("wrote {}", p.display());
-            }
-            eprintln!("wrote {}", report.summary_path.display());
-            if print_summary {
-                println!("{}", serde_json::to_string_pretty(s)?);
-            }
-            Ok(match s.status {
-                twmr_sim::sim::Status::Interrupted => ExitCode::from(130),
-                _ => ExitCode::SUCCESS,
-            })
-        }
-        Command::Compare {
-            scene,
-            out,
-            mut overrides,
-            no_rrd,
-        } => {
-            overrides.push("analytic.enabled=true".into());
-            let scene = Scene::load(&scene, &overrides)?;
-            let model = load_robot(&scene)?;
-            let options = RunOptions {
-                out_dir: out,
-                rrd: !no_rrd,
-                ..RunOptions::default()
-            };
-            let report = run_scene(&scene, &model, &options, &AtomicBool::new(false))?;
-            if let Some((c, path)) = &report.comparison {
-                eprintln!(
-                    "{}: {}; slip onset physics {:?} s, slip model {:?} s, paper criterion {:?} s; twin divergence {:?}",
-                    scene.name,
-                    report.summary.status.name(),
-                    c.onset_physics,
-                    c.onset_predict,
-                    c.onset_paper,
-                    c.twin_divergence
-                );
-                eprintln!("wrote {}", path.display());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        Command::Run(args) => run_scene_command(args, false),
+        Command::Compare(args) => run_scene_command(args, true),
         Command::Bench {
             scene,
             overrides,
@@ -208,4 +120,63 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// `run` and `compare`: one scene with its outputs; `compare` turns the analytic models on.
+fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
+    let mut overrides = args.overrides;
+    if compare {
+        overrides.push("analytic.enabled=true".into());
+    }
+    let scene = Scene::load(&args.scene, &overrides)?;
+    let model = load_robot(&scene)?;
+    for w in &model.warnings {
+        eprintln!("warning: {}: {w}", model.urdf_path.display());
+    }
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    let options = RunOptions {
+        out_dir: args.out,
+        rrd: !args.no_rrd,
+        connect: args.connect,
+        spawn: args.spawn,
+        csv: !args.no_csv,
+        progress: true,
+    };
+    let report = run_scene(&scene, &model, &options, &interrupt)?;
+    let s = &report.summary;
+    let m = &s.metrics;
+    eprintln!(
+        "{}: {} after {:.2} s simulated; RMSE {:.4} m, max error {:.3} m, final error {:.4} m; slip time R/L {:.2}/{:.2} s",
+        s.scene_name,
+        s.status.name(),
+        m.duration,
+        m.rmse_position,
+        m.max_position_error,
+        m.final_position_error,
+        m.slip_time[0],
+        m.slip_time[1],
+    );
+    if let Some((c, _)) = &report.comparison {
+        eprintln!(
+            "analytic vs physics: slip onset physics {:?} s, slip model {:?} s, paper criterion {:?} s; twin divergence (t, m) {:?}",
+            c.onset_physics, c.onset_predict, c.onset_paper, c.twin_divergence
+        );
+    }
+    for p in [&report.rrd_path, &report.csv_path].into_iter().flatten() {
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some((_, path)) = &report.comparison {
+        eprintln!("wrote {}", path.display());
+    }
+    eprintln!("wrote {}", report.summary_path.display());
+    if args.print_summary {
+        println!("{}", serde_json::to_string_pretty(s)?);
+    }
+    Ok(match s.status {
+        twmr_sim::sim::Status::Interrupted => ExitCode::from(130),
+        _ => ExitCode::SUCCESS,
+    })
 }

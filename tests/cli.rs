@@ -217,5 +217,5 @@ fn help_describes_every_option() {
     }
     let out = twmr(&["--help"]);
     let help = String::from_utf8_lossy(&out.stdout);
-    assert!(help.contains("run") && help.contains("bench"));
+    assert!(help.contains("run") && help.contains("compare") && help.contains("bench"));
 }
