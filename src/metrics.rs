@@ -228,6 +228,9 @@ impl SlipComparison {
             first(&mut self.onset_predict[i], a.predicted_slipping[i]);
             first(&mut self.onset_no_slip_margin[i], nominal);
             first(&mut self.onset_paper[i], paper);
+            let diff = |a: Option<f64>, b: Option<f64>| a.zip(b).map(|(a, b)| a - b);
+            self.onset_difference_predict[i] = diff(self.onset_predict[i], self.onset_physics[i]);
+            self.onset_difference_paper[i] = diff(self.onset_paper[i], self.onset_physics[i]);
             self.confusion_predict
                 .add(a.predicted_slipping[i], measured);
             self.confusion_no_slip_margin.add(nominal, measured);

@@ -450,11 +450,26 @@ impl RobotModel {
         };
         let right = wheel(Side::Right)?;
         let left = wheel(Side::Left)?;
+        if right.joint == left.joint {
+            return Err(invalid(format!(
+                "robot.wheel_right_joint and robot.wheel_left_joint both name `{}`: expected two joints",
+                right.joint
+            )));
+        }
         if right.centre_in_chassis.y >= left.centre_in_chassis.y {
-            warnings.push(format!(
-                "`{}` is not to the right of `{}` (y {:.3} vs {:.3} m): check robot.wheel_right_joint",
-                right.joint, left.joint, right.centre_in_chassis.y, left.centre_in_chassis.y
-            ));
+            return Err(invalid(format!(
+                "`{}` (robot.wheel_right_joint, y = {:.3} m) is not to the right of `{}` \
+                 (robot.wheel_left_joint, y = {:.3} m): expected the right wheel at y < 0, x forward",
+                right.joint, right.centre_in_chassis.y, left.joint, left.centre_in_chassis.y
+            )));
+        }
+        for w in [&right, &left] {
+            if !(w.radius > 0.0 && w.radius.is_finite()) {
+                return Err(invalid(format!(
+                    "wheel of `{}` has radius {} m: expected > 0",
+                    w.joint, w.radius
+                )));
+            }
         }
 
         // The caster: the lowest point of the colliders of its link.

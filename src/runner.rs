@@ -94,13 +94,28 @@ pub fn run_scene(
         )
     })?;
     let (rrd_path, csv_path, summary_path) = output_paths(&options.out_dir, scene);
-    // A stale summary must not vouch for the files this run is about to replace.
-    let _ = std::fs::remove_file(&summary_path);
-    let _ = std::fs::remove_file(options.out_dir.join(format!("{}.compare.json", scene.name)));
+    // Stale outputs of this scene must not stand beside (or be vouched for by) this run's
+    // summary. The CSV and the recording are written under `.partial` names and renamed only
+    // once complete, so a failed run leaves nothing that looks complete.
+    let compare_path = options.out_dir.join(format!("{}.compare.json", scene.name));
+    for stale in [&summary_path, &compare_path, &rrd_path, &csv_path] {
+        match std::fs::remove_file(stale) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(anyhow::anyhow!("cannot replace {}: {e}", stale.display()));
+            }
+            _ => {}
+        }
+    }
+    let partial = |p: &Path| {
+        let mut name = p.as_os_str().to_owned();
+        name.push(".partial");
+        PathBuf::from(name)
+    };
+    let (rrd_partial, csv_partial) = (partial(&rrd_path), partial(&csv_path));
 
     let mut sim = Simulation::new(scene, model);
     let sinks = RerunSinks {
-        file: options.rrd.then(|| rrd_path.clone()),
+        file: options.rrd.then(|| rrd_partial.clone()),
         connect: options.connect.clone(),
         spawn: options.spawn,
     };
@@ -115,7 +130,7 @@ pub fn run_scene(
         None
     };
     let mut csv = if options.csv {
-        Some(CsvRecorder::create(&csv_path, scene.analytic.enabled)?)
+        Some(CsvRecorder::create(&csv_partial, scene.analytic.enabled)?)
     } else {
         None
     };
@@ -165,21 +180,26 @@ pub fn run_scene(
     let status: Status = result?;
     rerun_done?;
     csv_done?;
+    let finalize = |from: &Path, to: &Path| {
+        std::fs::rename(from, to).with_context(|| format!("cannot write {}", to.display()))
+    };
+    if options.rrd {
+        finalize(&rrd_partial, &rrd_path)?;
+    }
+    if options.csv {
+        finalize(&csv_partial, &csv_path)?;
+    }
 
     let summary = Summary::new(
         scene,
         model,
         status,
-        sim.metrics()
-            .duration
-            .max(0.0)
-            .div_euclid(scene.physics.dt)
-            .round() as usize,
+        sim.steps_taken(),
         sim.metrics().clone(),
     );
     let comparison = match comparison {
         Some(c) => {
-            let path = options.out_dir.join(format!("{}.compare.json", scene.name));
+            let path = compare_path.clone();
             std::fs::write(&path, serde_json::to_string_pretty(&c)?)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             Some((c, path))

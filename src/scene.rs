@@ -301,7 +301,7 @@ pub struct ControllerSpec {
     pub velocity_law: VelocityLaw,
     /// Add the COM-offset terms (−m d ω² to F₁, m d v ω to τ₂) that the paper drops by
     /// assuming the COM at Q (eq. 16–17). Our robot's COM is 4.35 cm behind the axle: without
-    /// them the paper law holds a steady 2.9 cm offset on the 10 m circle.
+    /// them the paper law holds a steady 2.7 cm offset on the 10 m circle.
     pub com_compensation: bool,
     /// Paper law: gain on E_v (N per m/s).
     pub k_a: f64,
@@ -558,6 +558,13 @@ impl Scene {
             ));
         }
         positive("duration", self.duration, "(s)")?;
+        if self.duration > 1e6 {
+            return Err(SceneError::at(
+                file,
+                "duration",
+                format!("got {}, expected at most 1e6 s", self.duration),
+            ));
+        }
         non_negative("ground.mu", self.ground.mu, "(friction coefficient)")?;
         kinetic_at_most_static(
             file,
@@ -566,6 +573,13 @@ impl Scene {
             self.ground.mu_kinetic,
         )?;
         positive("ground.half_size", self.ground.half_size, "(m)")?;
+        if self.ground.half_size > 1e4 {
+            return Err(SceneError::at(
+                file,
+                "ground.half_size",
+                format!("got {}, expected at most 1e4 m", self.ground.half_size),
+            ));
+        }
         for (i, p) in self.ground.patches.iter().enumerate() {
             let key = |k: &str| format!("ground.patches[{i}].{k}");
             non_negative(&key("mu"), p.mu, "(friction coefficient)")?;
@@ -681,6 +695,13 @@ impl Scene {
         }
         let p = &self.physics;
         positive("physics.dt", p.dt, "(s)")?;
+        if p.dt < 1e-5 {
+            return Err(SceneError::at(
+                file,
+                "physics.dt",
+                format!("got {}, expected at least 1e-5 s", p.dt),
+            ));
+        }
         if p.dt > 0.05 {
             return Err(SceneError::at(
                 file,

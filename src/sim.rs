@@ -138,6 +138,11 @@ impl Simulation {
         &self.metrics
     }
 
+    /// Physics steps taken so far.
+    pub fn steps_taken(&self) -> usize {
+        self.step
+    }
+
     /// Number of physics steps of the whole run.
     pub fn total_steps(&self) -> usize {
         self.total_steps
@@ -163,10 +168,14 @@ impl Simulation {
         let t = measurement.t;
         let reference = self.trajectory.sample(t, self.reference_theta);
         self.reference_theta = Some(reference.theta);
-        if self.step.is_multiple_of(self.steps_per_control) || self.command.is_none() {
+        // A non-finite state ends the run before it reaches the controller.
+        let diverged = Self::non_finite(&measurement);
+        if (self.step.is_multiple_of(self.steps_per_control) || self.command.is_none())
+            && diverged.is_none()
+        {
             self.command = Some(self.controller.update(&measurement, &reference));
         }
-        let command = self.command.expect("set above");
+        let command = self.command.unwrap_or_default();
         let applied_torque = self.world.motor_torque(command.torque);
         let threshold = self.scene.physics.slip_threshold;
         let slipping = [0, 1].map(|i| {
@@ -188,6 +197,10 @@ impl Simulation {
             slipping,
             analytic,
         };
+        if let Some(status) = diverged {
+            self.status = Some(status);
+            return Some(sample);
+        }
         self.metrics.add(&sample);
         if let Some(status) = self.check(&measurement) {
             self.status = Some(status);
@@ -208,17 +221,16 @@ impl Simulation {
         }
     }
 
-    fn check(&mut self, m: &Measurement) -> Option<Status> {
-        let p = &self.scene.physics;
+    fn non_finite(m: &Measurement) -> Option<Status> {
         let finite = [m.x, m.y, m.z, m.theta, m.v, m.omega]
             .iter()
+            .chain(m.wheels.iter().map(|w| &w.spin_rate))
             .all(|v| v.is_finite());
-        if !finite {
-            return Some(Status::Diverged(format!(
-                "non-finite state at t = {:.3} s",
-                m.t
-            )));
-        }
+        (!finite).then(|| Status::Diverged(format!("non-finite state at t = {:.3} s", m.t)))
+    }
+
+    fn check(&mut self, m: &Measurement) -> Option<Status> {
+        let p = &self.scene.physics;
         if !self.world.surface().contains(m.x, m.y) || m.z < -0.5 {
             return Some(Status::Diverged(format!(
                 "left the ground at t = {:.3} s, at ({:.2}, {:.2}) m",
@@ -259,10 +271,10 @@ impl Simulation {
         mut on_sample: impl FnMut(&Sample, &World, bool) -> Result<(), E>,
     ) -> Result<Status, E> {
         while let Some(sample) = self.step() {
-            on_sample(&sample, &self.world, self.status.is_some())?;
             if interrupt.load(Ordering::Relaxed) {
                 self.interrupt();
             }
+            on_sample(&sample, &self.world, self.status.is_some())?;
         }
         Ok(self.status.clone().unwrap_or(Status::Completed))
     }

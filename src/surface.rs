@@ -1,8 +1,9 @@
 //! The friction map of the ground: a base μ with rectangular patches of their own μ.
 //!
-//! One description serves the physics (which turns it into non-overlapping ground colliders,
-//! each with its μ), the torque limiter (which may assume the μ under each wheel) and the
-//! recording (which colours the ground by μ).
+//! One description serves the physics (one ground collider whose contacts get the μ of the
+//! map at their point, through a contact hook), the torque limiter (which may assume the μ
+//! under each wheel), the analytic models and the recording (which colours the ground by μ
+//! with the cells of [`SurfaceMap::cells`]).
 
 use crate::scene::GroundSpec;
 

@@ -163,6 +163,15 @@ fn slip_scene_slips_in_both_and_the_traction_limiter_prevents_it() {
         "{:?}",
         c.confusion_predict
     );
+    assert_eq!(
+        c.confusion_predict.false_negative, 0,
+        "{:?}",
+        c.confusion_predict
+    );
+    for i in 0..2 {
+        let d = c.onset_difference_predict[i].expect("both slip");
+        assert!(d.abs() <= 0.020, "onset difference {d:.3} s");
+    }
     let limited = compare("scenes/slip_step_limited.toml");
     assert_eq!(
         limited.onset_physics,

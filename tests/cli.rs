@@ -194,6 +194,19 @@ fn bad_scenes_are_rejected_with_file_and_key() {
         &["robot.wheel_left_joint=\"left_wheel_hinge\""],
         &["twmr.urdf", "left_wheel_hinge", "robot.wheel_left_joint"],
     );
+    rejects(
+        &ok,
+        &["robot.wheel_left_joint=\"wheel_right_joint\""],
+        &["ok.toml", "both name", "wheel_right_joint"],
+    );
+    rejects(
+        &ok,
+        &[
+            "robot.wheel_left_joint=\"wheel_right_joint\"",
+            "robot.wheel_right_joint=\"wheel_left_joint\"",
+        ],
+        &["ok.toml", "not to the right"],
+    );
     rejects(&ok, &["nonsense"], &["ok.toml", "key=value"]);
     let broken = write(&dir, "broken.toml", "duration = [1.0\n");
     rejects(&broken, &[], &["broken.toml"]);

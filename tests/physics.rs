@@ -217,13 +217,14 @@ fn slip_ratio_is_zero_for_torques_below_the_traction_limit() {
     let torque = 0.2 * 0.1 * n[0] * model.wheel_radius();
     let mut world = World::new(&model, &s);
     settle(&mut world, 0.5);
+    let mut max_kappa: f64 = 0.0;
     for _ in 0..500 {
         world.step([torque, torque]);
+        for w in &world.measure().wheels {
+            max_kappa = max_kappa.max(w.slip_ratio.abs());
+        }
     }
-    let m = world.measure();
-    for w in &m.wheels {
-        assert!(w.slip_ratio.abs() < 0.01, "slip ratio {:.4}", w.slip_ratio);
-    }
+    assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.4}");
 }
 
 #[test]

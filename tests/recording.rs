@@ -67,10 +67,13 @@ fn recording_holds_scene_robot_and_time_series() {
         "/plots/slip_ratio/slip_ratio_right",
     ] {
         let n = rows.get(entity).copied().unwrap_or(0);
-        // Time series have one row per sample, plus their static style (SeriesLines / arrow style).
-        assert!(
-            n == samples || n == samples + 1,
-            "{entity}: {n} rows, expected {samples} (+1 static); entities: {:?}",
+        // One row per sample; plots and arrows also carry one static style row.
+        let styled = entity.starts_with("/plots/") || entity.starts_with("/world/contact_force/");
+        let expected = samples + usize::from(styled);
+        assert_eq!(
+            n,
+            expected,
+            "{entity}: {n} rows; entities: {:?}",
             rows.keys().collect::<Vec<_>>()
         );
     }

@@ -103,11 +103,12 @@ impl Params {
         // N_c·(−xc) = m g (−d) + m a_x h  (braking, a_x < 0, unloads the caster).
         let caster = (m * (g * (-d) + a_x * h) / (-xc)).max(0.0);
         let axle = (m * g - caster).max(0.0);
-        // Roll: (N_L − N_R)·a = m a_y h.
+        // Roll: moments about the COM, a (N_R − N_L) = m a_y h — turning left (a_y > 0) loads
+        // the outer, right wheel.
         let diff = m * a_y * h / self.half_track;
         [
-            ((axle - diff) / 2.0).max(0.0),
             ((axle + diff) / 2.0).max(0.0),
+            ((axle - diff) / 2.0).max(0.0),
             caster,
         ]
     }

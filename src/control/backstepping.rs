@@ -160,9 +160,18 @@ mod tests {
         let lyap = |xe: f64, ye: f64, te: f64| 0.5 * (xe * xe + ye * ye) + (1.0 - te.cos()) / g.k2;
         let mut v_prev = lyap(xe, ye, te);
         let dt = 1e-4;
+        let reference = Reference {
+            v: vr,
+            omega: wr,
+            ..Default::default()
+        };
         for _ in 0..200_000 {
-            let v = vr * te.cos() + g.k1 * xe;
-            let w = wr + vr * (g.k2 * ye + g.k3 * te.sin());
+            let error = TrackingError {
+                x_e: xe,
+                y_e: ye,
+                theta_e: te,
+            };
+            let (v, w) = kanayama(&g, &reference, &error);
             let (dx, dy, dt_) = (w * ye + vr * te.cos() - v, -w * xe + vr * te.sin(), wr - w);
             xe += dx * dt;
             ye += dy * dt;

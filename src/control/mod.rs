@@ -125,23 +125,29 @@ impl Controller {
             velocity.v_dot - a * velocity.omega_dot,
         ];
         for i in 0..2 {
+            // Before the first physics step no contact has been solved: fall back to statics.
+            let contact_known = m.wheels.iter().any(|w| w.in_contact);
             let normal_force = match self.normal_source {
                 NormalForceSource::Paper => self.paper_normal_force,
-                NormalForceSource::Static => self.static_normal[i],
-                NormalForceSource::Measured => m.wheels[i].normal_force.max(0.0),
+                NormalForceSource::Measured if contact_known => m.wheels[i].normal_force.max(0.0),
+                NormalForceSource::Static | NormalForceSource::Measured => {
+                    self.static_normal[i].max(0.0)
+                }
             };
             let mu = self.assumed_mu.unwrap_or(m.wheels[i].surface_mu);
             // The wheel can only spin up as fast as the robot can accelerate on the traction
             // there is: each wheel pushes its half of the effective mass with at most μN.
-            let reachable = mu * normal_force / (self.plant.mass / 2.0);
+            let reachable = (mu * normal_force / (self.plant.mass / 2.0)).max(0.0);
             let input = WheelLimitInput {
                 mu,
                 normal_force,
-                spin_acceleration: wheel_accel[i].clamp(-reachable, reachable)
+                spin_acceleration: wheel_accel[i].max(-reachable).min(reachable)
                     / self.wheels[i].radius,
             };
             bounds[i] = limiter::bounds(self.limiter_mode, &self.wheels[i], &input);
-            torque[i] = torque[i].clamp(bounds[i][0], bounds[i][1]);
+            // max/min, not clamp: a non-finite bound must not panic (the run then ends as
+            // diverged).
+            torque[i] = torque[i].max(bounds[i][0]).min(bounds[i][1]);
         }
         Command {
             reference: *reference,

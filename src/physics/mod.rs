@@ -447,8 +447,9 @@ impl World {
             .collect()
     }
 
-    /// Sum of contact forces on a collider from every other collider that is not part of the
-    /// robot (the ground), world frame, and whether any contact is active.
+    /// Sum of contact forces on a collider from every collider it touches (for the wheels and
+    /// the caster: the ground; contacts within the robot are off), world frame, and whether
+    /// any contact is active.
     pub fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
         let inv_dt = 1.0 / self.physics.integration_parameters.dt;
         let mut force = Vec3::ZERO;
