@@ -52,6 +52,12 @@ pub struct SlipModel {
     jacobian: [[RowVector5<f64>; 2]; 2],
     /// K_ii = J_i M⁻¹ J_iᵀ: contact velocity change per unit impulse at wheel i.
     block_mass: [Matrix2<f64>; 2],
+    /// K_ii⁻¹.
+    block_inverse: [Matrix2<f64>; 2],
+    /// The stick solve's rows: x of right, x of left, the common lateral row.
+    stick_rows: [RowVector5<f64>; 3],
+    /// (J M⁻¹ Jᵀ)⁻¹ over those rows (constant: M and J are).
+    stick_inverse: Matrix3<f64>,
 }
 
 /// Gauss–Seidel sweeps of the slip solve.
@@ -86,11 +92,23 @@ impl SlipModel {
             }
             k
         });
+        let block_inverse = block_mass.map(|k| k.try_inverse().unwrap_or_else(Matrix2::zeros));
+        let stick_rows = [jacobian[0][0], jacobian[1][0], jacobian[0][1]];
+        let mut k = Matrix3::zeros();
+        for (a, ra) in stick_rows.iter().enumerate() {
+            for (b, rb) in stick_rows.iter().enumerate() {
+                k[(a, b)] = (ra * inv_mass * rb.transpose())[0];
+            }
+        }
+        let stick_inverse = k.try_inverse().unwrap_or_else(Matrix3::zeros);
         SlipModel {
             params,
             inv_mass,
             jacobian,
             block_mass,
+            block_inverse,
+            stick_rows,
+            stick_inverse,
         }
     }
 
@@ -120,20 +138,12 @@ impl SlipModel {
     ) -> [Vector2<f64>; 2] {
         let total = (normal[0] + normal[1]).max(1e-12);
         let share = [normal[0] / total, normal[1] / total];
-        // Rows: x of right, x of left, the common lateral row weighted by the shares.
-        let j = &self.jacobian;
-        let lateral = j[0][1];
-        let rows = [j[0][0], j[1][0], lateral];
         let goals = [target[0].x, target[1].x, (target[0].y + target[1].y) / 2.0];
-        let mut k = Matrix3::zeros();
         let mut rhs = Vector3::zeros();
-        for (a, ra) in rows.iter().enumerate() {
-            rhs[a] = goals[a] - (ra * v_free)[0];
-            for (b, rb) in rows.iter().enumerate() {
-                k[(a, b)] = (ra * self.inv_mass * rb.transpose())[0];
-            }
+        for (a, row) in self.stick_rows.iter().enumerate() {
+            rhs[a] = goals[a] - (row * v_free)[0];
         }
-        let l = k.lu().solve(&rhs).unwrap_or_else(Vector3::zeros);
+        let l = self.stick_inverse * rhs;
         [
             Vector2::new(l[0], l[2] * share[0]),
             Vector2::new(l[1], l[2] * share[1]),
@@ -213,9 +223,7 @@ impl SlipModel {
         dt: f64,
         target: &[Vector2<f64>; 2],
     ) -> ([Vector2<f64>; 2], [bool; 2]) {
-        let blocks: [Matrix2<f64>; 2] = self
-            .block_mass
-            .map(|k| k.try_inverse().unwrap_or_else(Matrix2::zeros));
+        let blocks = &self.block_inverse;
         let mut sliding = [0, 1].map(|i| start[i].norm() > friction[i].mu_static * normal[i] * dt);
         let mut impulse = [0, 1].map(|i| {
             let cap = if sliding[i] {
