@@ -19,6 +19,9 @@ use crate::trajectory::Trajectory;
 
 /// Timeline of the recording: simulated time.
 pub const TIMELINE: &str = "sim_time";
+/// Most points kept in the travelled path.
+const PATH_POINTS: usize = 1500;
+
 /// Samples buffered before they are sent.
 pub const FLUSH_EVERY: usize = 500;
 
@@ -333,6 +336,12 @@ impl RerunRecorder {
         if self.samples_seen.is_multiple_of(self.path_every) {
             let m = &sample.measurement;
             self.path.push([m.x as f32, m.y as f32, 0.005]);
+            // The whole path is logged again every second: keep it at most PATH_POINTS long
+            // (halving its resolution when full) so a long run's recording grows linearly.
+            if self.path.len() > PATH_POINTS {
+                self.path = self.path.iter().step_by(2).copied().collect();
+                self.path_every *= 2;
+            }
         }
         if self.samples_seen.is_multiple_of(self.path_log_every) {
             self.log_path(sample.t)?;
