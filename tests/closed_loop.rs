@@ -87,3 +87,20 @@ fn braking_beyond_the_tip_limit_tips_the_robot_forward_and_ends_the_run() {
         hard.metrics().duration
     );
 }
+
+#[test]
+fn sliding_mode_law_and_a_100_hz_controller_also_track_the_circle() {
+    for overrides in [
+        &["controller.velocity_law=\"smc\""][..],
+        &["controller.rate=100"][..],
+    ] {
+        let sim = run("scenes/circle_on_path.toml", overrides);
+        assert_eq!(sim.status(), Some(&Status::Completed), "{overrides:?}");
+        let m = sim.metrics();
+        assert!(
+            m.rmse_position < 0.005,
+            "{overrides:?}: RMS position error {:.5} m",
+            m.rmse_position
+        );
+    }
+}
