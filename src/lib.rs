@@ -13,6 +13,7 @@
 pub mod analytic;
 pub mod bench;
 pub mod control;
+pub mod experiment;
 pub mod metrics;
 pub mod physics;
 pub mod record;

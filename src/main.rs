@@ -58,6 +58,31 @@ enum Command {
     /// Run one scene with the analytic slip models beside the physics (twin and predictor):
     /// as `run`, plus analytic columns in the CSV and plots, and <out>/<scene>.compare.json.
     Compare(RunArgs),
+    /// Run a scene over every combination of varied values, in parallel; write one table
+    /// (<out>/<scene>.sweep.csv) and each run's CSV and summary under <out>/<scene>.sweep/.
+    Sweep {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// A varied key: KEY=V1,V2,... or KEY=START:STOP:STEP, e.g. --vary ground.mu=0.1:0.7:0.1.
+        /// Repeat for more keys (all combinations run).
+        #[arg(long = "vary", value_name = "KEY=VALUES", required = true)]
+        variations: Vec<String>,
+        /// Override a scene value for every run (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Runs at once (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Also write each run's .rrd recording.
+        #[arg(long)]
+        rrd: bool,
+        /// Run the analytic slip models beside each run (as `compare`).
+        #[arg(long)]
+        compare: bool,
+    },
     /// Measure steps per second: raw Rapier stepping, the closed loop, the closed loop with the
     /// analytic models, and with recording at the scene's record rate.
     Bench {
@@ -88,6 +113,60 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run_scene_command(args, false),
         Command::Compare(args) => run_scene_command(args, true),
+        Command::Sweep {
+            scene,
+            variations,
+            mut overrides,
+            out,
+            jobs,
+            rrd,
+            compare,
+        } => {
+            use twmr_sim::experiment;
+            let variations = variations
+                .iter()
+                .map(|v| experiment::Variation::parse(v))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+            if compare {
+                overrides.push("analytic.enabled=true".into());
+            }
+            let runs = experiment::plan(&scene, &overrides, &variations)?;
+            let base_name = runs
+                .first()
+                .map(|r| r.scene.name.split("__").next().unwrap_or("").to_string())
+                .unwrap_or_default();
+            let run_dir = out.join(format!("{base_name}.sweep"));
+            let options = RunOptions {
+                out_dir: run_dir.clone(),
+                rrd,
+                progress: false,
+                ..RunOptions::default()
+            };
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+                .context("cannot install the Ctrl-C handler")?;
+            let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+                indicatif::ProgressBar::new(runs.len() as u64)
+            } else {
+                indicatif::ProgressBar::hidden()
+            };
+            eprintln!("{} runs of {}", runs.len(), scene.display());
+            let reports = experiment::run_all(&runs, &options, jobs, &interrupt, |n| {
+                bar.set_position(n as u64)
+            })?;
+            bar.finish_and_clear();
+            let table = out.join(format!("{base_name}.sweep.csv"));
+            experiment::write_table(&table, &runs, &reports)?;
+            eprintln!(
+                "wrote {} and {} runs in {}",
+                table.display(),
+                runs.len(),
+                run_dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Bench {
             scene,
             overrides,

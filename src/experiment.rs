@@ -1,0 +1,255 @@
+//! Sweeps: one scene run over every combination of varied values (μ and any other scene key),
+//! many runs in parallel, with one table of their figures of merit.
+//!
+//! Each run is the same deterministic [`run_scene`] the CLI's `run` does, on its own thread:
+//! a run's outputs are bit-identical to `twmr run` with the same overrides.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use anyhow::Context;
+use rayon::prelude::*;
+
+use crate::runner::{RunOptions, RunReport, load_robot, run_scene};
+use crate::scene::Scene;
+
+/// One varied key and its values (each a TOML value, as for `--set`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variation {
+    /// Dotted scene key, e.g. `ground.mu`.
+    pub key: String,
+    /// The values, as written.
+    pub values: Vec<String>,
+}
+
+impl Variation {
+    /// Parses `KEY=V1,V2,...` or `KEY=START:STOP:STEP` (inclusive of STOP within half a step).
+    /// Commas inside brackets, braces or quotes do not split.
+    pub fn parse(spec: &str) -> Result<Variation, String> {
+        let (key, rest) = spec.split_once('=').ok_or_else(|| {
+            format!("--vary {spec}: expected KEY=V1,V2,... or KEY=START:STOP:STEP")
+        })?;
+        let key = key.trim().to_string();
+        if key.is_empty() {
+            return Err(format!("--vary {spec}: empty key"));
+        }
+        let rest = rest.trim();
+        let parts: Vec<&str> = rest.split(':').collect();
+        let values = if parts.len() == 3 && !rest.contains([',', '[', '{', '"']) {
+            let num = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("--vary {spec}: `{s}` is not a number"))
+            };
+            let (start, stop, step) = (num(parts[0])?, num(parts[1])?, num(parts[2])?);
+            if !(step > 0.0 && step.is_finite() && stop >= start) {
+                return Err(format!("--vary {spec}: expected START ≤ STOP and STEP > 0"));
+            }
+            let n = ((stop - start) / step + 0.5).floor() as usize + 1;
+            if n > 10_000 {
+                return Err(format!("--vary {spec}: {n} values, expected at most 10000"));
+            }
+            // Rounded to 12 significant digits so 0.1 + 0.2 prints as 0.3.
+            (0..n)
+                .map(|i| format!("{}", round12(start + step * i as f64)))
+                .collect()
+        } else {
+            split_top_level(rest)
+        };
+        if values.iter().any(|v| v.is_empty()) {
+            return Err(format!("--vary {spec}: empty value"));
+        }
+        Ok(Variation { key, values })
+    }
+}
+
+fn round12(v: f64) -> f64 {
+    if v == 0.0 {
+        return 0.0;
+    }
+    let digits = 12 - v.abs().log10().ceil() as i32;
+    let scale = 10f64.powi(digits);
+    (v * scale).round() / scale
+}
+
+fn split_top_level(s: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut depth = 0i32;
+    let mut quoted = false;
+    let mut current = String::new();
+    for c in s.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '[' | '{' if !quoted => depth += 1,
+            ']' | '}' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(current.trim().to_string());
+                current.clear();
+                continue;
+            }
+            _ => {}
+        }
+        current.push(c);
+    }
+    out.push(current.trim().to_string());
+    out
+}
+
+/// One run of a sweep: its overrides and its scene.
+#[derive(Debug, Clone)]
+pub struct SweepRun {
+    /// `key=value` of each variation, in order.
+    pub assignments: Vec<(String, String)>,
+    /// The scene with the base overrides and these assignments applied.
+    pub scene: Scene,
+}
+
+/// Every combination of the variations, each a validated scene named after its values.
+pub fn plan(
+    scene_file: &Path,
+    base_overrides: &[String],
+    variations: &[Variation],
+) -> anyhow::Result<Vec<SweepRun>> {
+    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+    for v in variations {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                v.values.iter().map(move |value| {
+                    let mut c = c.clone();
+                    c.push((v.key.clone(), value.clone()));
+                    c
+                })
+            })
+            .collect();
+    }
+    if combos.len() > 100_000 {
+        anyhow::bail!(
+            "{} runs in this sweep, expected at most 100000",
+            combos.len()
+        );
+    }
+    let base = Scene::load(scene_file, base_overrides)?;
+    combos
+        .into_iter()
+        .map(|assignments| {
+            let mut overrides = base_overrides.to_vec();
+            overrides.extend(assignments.iter().map(|(k, v)| format!("{k}={v}")));
+            let suffix: String = assignments
+                .iter()
+                .map(|(k, v)| format!("__{}={}", k, file_safe(v)))
+                .collect();
+            overrides.push(format!("name=\"{}{}\"", base.name, suffix));
+            let scene = Scene::load(scene_file, &overrides)?;
+            Ok(SweepRun { assignments, scene })
+        })
+        .collect()
+}
+
+fn file_safe(v: &str) -> String {
+    v.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// Runs every run of the plan on `jobs` threads (0: one per core); `on_done` is called as
+/// each finishes. Results come back in plan order.
+pub fn run_all(
+    runs: &[SweepRun],
+    options: &RunOptions,
+    jobs: usize,
+    interrupt: &AtomicBool,
+    on_done: impl Fn(usize) + Sync,
+) -> anyhow::Result<Vec<RunReport>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .context("cannot start the worker threads")?;
+    let done = AtomicUsize::new(0);
+    pool.install(|| {
+        runs.par_iter()
+            .map(|run| {
+                let model = load_robot(&run.scene)?;
+                let report = run_scene(&run.scene, &model, options, interrupt)?;
+                on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
+                Ok(report)
+            })
+            .collect()
+    })
+}
+
+/// Writes the sweep table: one row per run, its varied values and figures of merit.
+pub fn write_table(path: &Path, runs: &[SweepRun], reports: &[RunReport]) -> anyhow::Result<()> {
+    let tmp = PathBuf::from(format!("{}.partial", path.display()));
+    let mut w =
+        csv::Writer::from_path(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let keys: Vec<&str> = runs
+        .first()
+        .map(|r| r.assignments.iter().map(|(k, _)| k.as_str()).collect())
+        .unwrap_or_default();
+    let mut header: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+    header.extend(
+        [
+            "name",
+            "status",
+            "duration [s]",
+            "rmse_position [m]",
+            "max_position_error [m]",
+            "final_position_error [m]",
+            "slip_time_right [s]",
+            "slip_time_left [s]",
+            "max_slip_ratio_right [1]",
+            "max_slip_ratio_left [1]",
+            "energy [J]",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header)?;
+    for (run, report) in runs.iter().zip(reports) {
+        let m = &report.summary.metrics;
+        let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
+        row.push(run.scene.name.clone());
+        row.push(report.summary.status.name().to_string());
+        for v in [
+            m.duration,
+            m.rmse_position,
+            m.max_position_error,
+            m.final_position_error,
+            m.slip_time[0],
+            m.slip_time[1],
+            m.max_slip_ratio[0],
+            m.max_slip_ratio[1],
+            m.energy,
+        ] {
+            row.push(v.to_string());
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    drop(w);
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variations_parse_lists_and_ranges() {
+        let v = Variation::parse("ground.mu=0.1:0.7:0.2").unwrap();
+        assert_eq!(v.values, ["0.1", "0.3", "0.5", "0.7"]);
+        let v = Variation::parse("limiter.mode=off,\"paper\",traction").unwrap();
+        assert_eq!(v.values, ["off", "\"paper\"", "traction"]);
+        let v = Variation::parse("ground.patches=[{min=[1,2],max=[3,4],mu=0.1}],[]").unwrap();
+        assert_eq!(v.values.len(), 2);
+        assert!(Variation::parse("ground.mu").is_err());
+        assert!(Variation::parse("ground.mu=0.7:0.1:0.1").is_err());
+    }
+}

@@ -1,0 +1,98 @@
+//! `twmr sweep`: every combination runs, in parallel, each exactly as `twmr run` would.
+
+use std::process::Command;
+
+fn twmr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(args)
+        .output()
+        .expect("twmr runs")
+}
+
+#[test]
+fn sweep_runs_every_combination_and_matches_single_runs() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let sweep = twmr(&[
+        "sweep",
+        "scenes/circle.toml",
+        "--vary",
+        "ground.mu=0.1:0.5:0.4",
+        "--vary",
+        "limiter.mode=off,traction",
+        "--set",
+        "duration=3",
+        "--set",
+        "controller.a_max=4",
+        "--jobs",
+        "2",
+        "--out",
+        out,
+    ]);
+    assert!(
+        sweep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sweep.stderr)
+    );
+    let table = std::fs::read_to_string(dir.join("circle.sweep.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().collect();
+    assert_eq!(rows.len(), 5, "header + 2 × 2 runs:\n{table}");
+    assert!(rows[0].starts_with("ground.mu,limiter.mode,name,status"));
+    let slip_time = |row: &str| -> f64 {
+        let cols: Vec<&str> = row.split(',').collect();
+        cols[9].parse::<f64>().unwrap() + cols[10].parse::<f64>().unwrap()
+    };
+    // μ = 0.1 slips longer than μ = 0.5 under the same commands.
+    assert!(rows[1].starts_with("0.1,off") && rows[3].starts_with("0.5,off"));
+    assert!(slip_time(rows[1]) > slip_time(rows[3]), "{table}");
+
+    let single_dir = dir.join("single");
+    let single = twmr(&[
+        "run",
+        "scenes/circle.toml",
+        "--set",
+        "duration=3",
+        "--set",
+        "controller.a_max=4",
+        "--set",
+        "ground.mu=0.1",
+        "--set",
+        "limiter.mode=traction",
+        "--no-rrd",
+        "--out",
+        single_dir.to_str().unwrap(),
+    ]);
+    assert!(single.status.success());
+    let from_sweep = std::fs::read(
+        dir.join("circle.sweep")
+            .join("circle__ground.mu=0.1__limiter.mode=traction.csv"),
+    )
+    .unwrap();
+    let alone = std::fs::read(single_dir.join("circle.csv")).unwrap();
+    assert!(
+        from_sweep == alone,
+        "a sweep run differs from the same run alone"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_variation_is_rejected_before_any_run() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-bad-{}", std::process::id()));
+    let out = twmr(&[
+        "sweep",
+        "scenes/circle.toml",
+        "--vary",
+        "ground.mu=0.7,-0.2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("ground.mu") && stderr.contains("-0.2"),
+        "{stderr}"
+    );
+    assert!(!dir.exists(), "output written for a rejected sweep");
+}
