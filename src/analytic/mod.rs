@@ -171,3 +171,39 @@ impl State {
         (p.wheel_radius * v[3 + i] - (v[0] - v[2] * y_i), v[1])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params() -> Params {
+        Params {
+            mass: 10.2,
+            com_offset: -0.0435,
+            com_height: 0.0915,
+            yaw_inertia_com: 0.11,
+            wheel_inertia: 0.002,
+            wheel_radius: 0.0635,
+            half_track: 0.1,
+            caster_x: -0.22,
+            gravity: 9.81,
+        }
+    }
+
+    #[test]
+    fn load_transfer_moves_load_outward_in_a_turn_and_forward_under_braking() {
+        let p = params();
+        let weight = p.mass * p.gravity;
+        let rest = p.normal_loads(0.0, 0.0);
+        assert!((rest.iter().sum::<f64>() - weight).abs() < 1e-9);
+        assert!((rest[0] - rest[1]).abs() < 1e-12);
+        // Turning left (a_y > 0): the outer, right wheel gains a·(N_R − N_L) = m a_y h.
+        let turn = p.normal_loads(0.0, 2.0);
+        assert!((turn.iter().sum::<f64>() - weight).abs() < 1e-9);
+        let expected = p.mass * 2.0 * p.com_height / p.half_track;
+        assert!((turn[0] - turn[1] - expected).abs() < 1e-9, "{turn:?}");
+        // Braking (a_x < 0) unloads the rear caster onto the wheels.
+        let brake = p.normal_loads(-2.0, 0.0);
+        assert!(brake[2] < rest[2] && brake[0] > rest[0]);
+    }
+}
