@@ -1,6 +1,8 @@
 //! `twmr bench`: steps per second of raw Rapier stepping, of the closed loop, and of the
-//! closed loop with recording, on one scene (by default the circle started on the path).
+//! closed loop with the analytic models and with recording, on one scene (by default the circle
+//! started on the path).
 
+use std::fmt;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -9,6 +11,7 @@ use crate::robot::RobotModel;
 use crate::runner::{RunOptions, run_scene};
 use crate::scene::Scene;
 use crate::sim::Simulation;
+use crate::surface::SurfaceMap;
 
 /// Throughput of one configuration.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -21,6 +24,56 @@ pub struct Throughput {
     pub seconds: f64,
     /// steps / seconds.
     pub steps_per_second: f64,
+}
+
+/// The measurements of one `twmr bench`, in the order they are printed.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchReport {
+    /// What was run: scene, duration, dt, steps, substeps, record rate.
+    pub setup: String,
+    /// Raw Rapier stepping of the same world, no torques.
+    pub raw: Throughput,
+    /// Physics + sensing + control.
+    pub closed_loop: Throughput,
+    /// The closed loop with the analytic twin and predictor.
+    pub analytic: Throughput,
+    /// The closed loop with the `.rrd` recording.
+    pub recorded: Throughput,
+    /// What `twmr run` does: `.rrd` and `.csv`.
+    pub everything: Throughput,
+}
+
+impl BenchReport {
+    /// Every measurement, raw first.
+    pub fn all(&self) -> [&Throughput; 5] {
+        [
+            &self.raw,
+            &self.closed_loop,
+            &self.analytic,
+            &self.recorded,
+            &self.everything,
+        ]
+    }
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "{}", self.setup)?;
+        let raw = self.raw.steps_per_second;
+        let closed = self.closed_loop.steps_per_second;
+        for r in self.all() {
+            writeln!(
+                f,
+                "{:<45} {:>10.0} steps/s  ({:.3} s; {:+.1} % time vs raw, {:.0} % of the closed loop's speed)",
+                r.name,
+                r.steps_per_second,
+                r.seconds,
+                (raw / r.steps_per_second - 1.0) * 100.0,
+                r.steps_per_second / closed * 100.0,
+            )?;
+        }
+        Ok(())
+    }
 }
 
 /// Best-of-`repeat` wall time of `f`, which returns the number of steps it took.
@@ -44,44 +97,47 @@ fn measure(
     })
 }
 
-/// Runs the three measurements.
-pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result<Vec<Throughput>> {
+/// Steps a simulation to its end; returns the physics steps taken.
+fn run_closed_loop(scene: &Scene, model: &RobotModel, surface: &SurfaceMap) -> usize {
+    let mut sim = Simulation::new(scene, model, surface);
+    while sim.step().is_some() {}
+    sim.steps_taken()
+}
+
+/// Runs the five measurements, each the best of `repeat`.
+pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result<BenchReport> {
     let steps = scene.total_steps();
+    let surface = SurfaceMap::new(&scene.ground);
     let raw = measure("raw Rapier stepping", repeat, || {
-        let mut world = World::new(model, scene);
+        let mut world = World::new(
+            model,
+            &surface,
+            &scene.robot,
+            &scene.physics,
+            &scene.initial,
+        );
         for _ in 0..steps {
             world.step_raw();
         }
         Ok(steps)
     })?;
-    let closed = measure("closed loop (physics + sensing + control)", repeat, || {
-        let mut sim = Simulation::new(scene, model);
-        let mut n = 0;
-        while sim.step().is_some() {
-            n += 1;
-        }
-        Ok(n - 1)
+    let closed_loop = measure("closed loop (physics + sensing + control)", repeat, || {
+        Ok(run_closed_loop(scene, model, &surface))
     })?;
     let mut with_analytic = scene.clone();
     with_analytic.analytic.enabled = true;
     let analytic = measure("closed loop + analytic twin and predictor", repeat, || {
-        let mut sim = Simulation::new(&with_analytic, model);
-        let mut n = 0;
-        while sim.step().is_some() {
-            n += 1;
-        }
-        Ok(n - 1)
+        Ok(run_closed_loop(&with_analytic, model, &surface))
     })?;
-    let dir = tempfile_dir()?;
+    let dir = tempfile::tempdir().map_err(|e| anyhow::anyhow!("cannot create a temp dir: {e}"))?;
     let rrd_only = RunOptions {
-        out_dir: dir.clone(),
-        progress: false,
+        out_dir: dir.path().to_path_buf(),
         csv: false,
         ..RunOptions::default()
     };
     let never = AtomicBool::new(false);
     let recorded = measure("closed loop + Rerun recording (.rrd)", repeat, || {
-        run_scene(scene, model, &rrd_only, &never)?;
+        run_scene(scene, model, &rrd_only, &never, |_| {})?;
         Ok(steps)
     })?;
     let all = RunOptions {
@@ -89,15 +145,23 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         ..rrd_only.clone()
     };
     let everything = measure("closed loop + .rrd + .csv (`twmr run`)", repeat, || {
-        run_scene(scene, model, &all, &never)?;
+        run_scene(scene, model, &all, &never, |_| {})?;
         Ok(steps)
     })?;
-    let _ = std::fs::remove_dir_all(&dir);
-    Ok(vec![raw, closed, analytic, recorded, everything])
-}
-
-fn tempfile_dir() -> anyhow::Result<std::path::PathBuf> {
-    let dir = std::env::temp_dir().join(format!("twmr-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    Ok(dir)
+    Ok(BenchReport {
+        setup: format!(
+            "scene {} · {} s at dt = {} s ({} steps), {} substeps, record {} Hz",
+            scene.name,
+            scene.duration,
+            scene.physics.dt,
+            steps,
+            scene.physics.substeps,
+            scene.record.rate
+        ),
+        raw,
+        closed_loop,
+        analytic,
+        recorded,
+        everything,
+    })
 }

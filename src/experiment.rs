@@ -10,8 +10,19 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use anyhow::Context;
 use rayon::prelude::*;
 
+use crate::output::PartialFile;
 use crate::runner::{RunOptions, RunReport, load_robot, run_scene};
 use crate::scene::Scene;
+
+/// A `--vary` that cannot be parsed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("--vary {spec}: {problem}")]
+pub struct VariationError {
+    /// The `--vary` argument as given.
+    pub spec: String,
+    /// What is wrong, and what was expected.
+    pub problem: String,
+}
 
 /// One varied key and its values (each a TOML value, as for `--set`).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,13 +36,17 @@ pub struct Variation {
 impl Variation {
     /// Parses `KEY=V1,V2,...` or `KEY=START:STOP:STEP` (inclusive of STOP within half a step).
     /// Commas inside brackets, braces or quotes do not split.
-    pub fn parse(spec: &str) -> Result<Variation, String> {
-        let (key, rest) = spec.split_once('=').ok_or_else(|| {
-            format!("--vary {spec}: expected KEY=V1,V2,... or KEY=START:STOP:STEP")
-        })?;
+    pub fn parse(spec: &str) -> Result<Variation, VariationError> {
+        let error = |problem: String| VariationError {
+            spec: spec.to_string(),
+            problem,
+        };
+        let (key, rest) = spec
+            .split_once('=')
+            .ok_or_else(|| error("expected KEY=V1,V2,... or KEY=START:STOP:STEP".into()))?;
         let key = key.trim().to_string();
         if key.is_empty() {
-            return Err(format!("--vary {spec}: empty key"));
+            return Err(error("empty key".into()));
         }
         let rest = rest.trim();
         let parts: Vec<&str> = rest.split(':').collect();
@@ -39,15 +54,15 @@ impl Variation {
             let num = |s: &str| {
                 s.trim()
                     .parse::<f64>()
-                    .map_err(|_| format!("--vary {spec}: `{s}` is not a number"))
+                    .map_err(|_| error(format!("`{s}` is not a number")))
             };
             let (start, stop, step) = (num(parts[0])?, num(parts[1])?, num(parts[2])?);
             if !(step > 0.0 && step.is_finite() && stop >= start) {
-                return Err(format!("--vary {spec}: expected START ≤ STOP and STEP > 0"));
+                return Err(error("expected START ≤ STOP and STEP > 0".into()));
             }
             let n = ((stop - start) / step + 0.5).floor() as usize + 1;
             if n > 10_000 {
-                return Err(format!("--vary {spec}: {n} values, expected at most 10000"));
+                return Err(error(format!("{n} values, expected at most 10000")));
             }
             // Rounded to 12 significant digits so 0.1 + 0.2 prints as 0.3.
             (0..n)
@@ -57,7 +72,7 @@ impl Variation {
             split_top_level(rest)
         };
         if values.iter().any(|v| v.is_empty()) {
-            return Err(format!("--vary {spec}: empty value"));
+            return Err(error("empty value".into()));
         }
         Ok(Variation { key, values })
     }
@@ -104,46 +119,142 @@ pub struct SweepRun {
     pub scene: Scene,
 }
 
-/// Every combination of the variations, each a validated scene named after its values.
-pub fn plan(
-    scene_file: &Path,
-    base_overrides: &[String],
-    variations: &[Variation],
-) -> anyhow::Result<Vec<SweepRun>> {
-    let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
-    for v in variations {
-        combos = combos
-            .into_iter()
-            .flat_map(|c| {
-                v.values.iter().map(move |value| {
-                    let mut c = c.clone();
-                    c.push((v.key.clone(), value.clone()));
-                    c
+/// A planned sweep: every run, and where its outputs go (`<out>/<scene>.sweep.csv` and each
+/// run's files under `<out>/<scene>.sweep/`, named `<scene>__<key>=<value>...`).
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The runs, in plan order.
+    pub runs: Vec<SweepRun>,
+    /// The table of the sweep.
+    pub table: PathBuf,
+    /// The folder of the runs' outputs.
+    pub run_dir: PathBuf,
+}
+
+impl Sweep {
+    /// Every combination of `variations` of the scene in `scene_file` (with `base_overrides`),
+    /// each a validated scene named after its values, with outputs under `out`.
+    pub fn plan(
+        scene_file: &Path,
+        base_overrides: &[String],
+        variations: &[Variation],
+        out: &Path,
+    ) -> anyhow::Result<Sweep> {
+        let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
+        for v in variations {
+            combos = combos
+                .into_iter()
+                .flat_map(|c| {
+                    v.values.iter().map(move |value| {
+                        let mut c = c.clone();
+                        c.push((v.key.clone(), value.clone()));
+                        c
+                    })
                 })
-            })
-            .collect();
-    }
-    if combos.len() > 100_000 {
-        anyhow::bail!(
-            "{} runs in this sweep, expected at most 100000",
-            combos.len()
-        );
-    }
-    let base = Scene::load(scene_file, base_overrides)?;
-    combos
-        .into_iter()
-        .map(|assignments| {
-            let mut overrides = base_overrides.to_vec();
-            overrides.extend(assignments.iter().map(|(k, v)| format!("{k}={v}")));
-            let suffix: String = assignments
-                .iter()
-                .map(|(k, v)| format!("__{}={}", k, file_safe(v)))
                 .collect();
-            overrides.push(format!("name=\"{}{}\"", base.name, suffix));
-            let scene = Scene::load(scene_file, &overrides)?;
-            Ok(SweepRun { assignments, scene })
+        }
+        if combos.len() > 100_000 {
+            anyhow::bail!(
+                "{} runs in this sweep, expected at most 100000",
+                combos.len()
+            );
+        }
+        let base = Scene::load(scene_file, base_overrides)?;
+        let runs = combos
+            .into_iter()
+            .map(|assignments| {
+                let mut overrides = base_overrides.to_vec();
+                overrides.extend(assignments.iter().map(|(k, v)| format!("{k}={v}")));
+                let suffix: String = assignments
+                    .iter()
+                    .map(|(k, v)| format!("__{}={}", k, file_safe(v)))
+                    .collect();
+                overrides.push(format!("name=\"{}{}\"", base.name, suffix));
+                let scene = Scene::load(scene_file, &overrides)?;
+                Ok(SweepRun { assignments, scene })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        Ok(Sweep {
+            runs,
+            table: out.join(format!("{}.sweep.csv", base.name)),
+            run_dir: out.join(format!("{}.sweep", base.name)),
         })
-        .collect()
+    }
+
+    /// Runs every run on `jobs` threads (0: one per core), each as `twmr run` would with
+    /// `options` (its `out_dir` replaced by the sweep's run folder); `on_done` hears how many
+    /// have finished. Results come back in plan order.
+    pub fn run(
+        &self,
+        options: &RunOptions,
+        jobs: usize,
+        interrupt: &AtomicBool,
+        on_done: impl Fn(usize) + Sync,
+    ) -> anyhow::Result<Vec<RunReport>> {
+        let options = RunOptions {
+            out_dir: self.run_dir.clone(),
+            ..options.clone()
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build()
+            .context("cannot start the worker threads")?;
+        let done = AtomicUsize::new(0);
+        pool.install(|| {
+            self.runs
+                .par_iter()
+                .map(|run| {
+                    let model = load_robot(&run.scene)?;
+                    let report = run_scene(&run.scene, &model, &options, interrupt, |_| {})?;
+                    on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    Ok(report)
+                })
+                .collect()
+        })
+    }
+
+    /// Writes the sweep table: one row per run, its varied values, status and every figure of
+    /// [`crate::metrics::Metrics`] (headed `name [unit]`).
+    pub fn write_table(&self, reports: &[RunReport]) -> anyhow::Result<PathBuf> {
+        let file = PartialFile::new(&self.table);
+        let mut w = csv::Writer::from_path(file.partial())
+            .with_context(|| format!("cannot create {}", file.partial().display()))?;
+        let keys: Vec<&str> = self
+            .runs
+            .first()
+            .map(|r| r.assignments.iter().map(|(k, _)| k.as_str()).collect())
+            .unwrap_or_default();
+        let mut header: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
+        header.extend(["name".to_string(), "status".to_string()]);
+        if let Some(first) = reports.first() {
+            header.extend(
+                first
+                    .summary
+                    .metrics
+                    .columns()
+                    .into_iter()
+                    .map(|(name, unit, _)| format!("{name} [{unit}]")),
+            );
+        }
+        w.write_record(&header)?;
+        for (run, report) in self.runs.iter().zip(reports) {
+            let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
+            row.push(run.scene.name.clone());
+            row.push(report.summary.status.name().to_string());
+            row.extend(
+                report
+                    .summary
+                    .metrics
+                    .columns()
+                    .into_iter()
+                    .map(|(_, _, v)| v.to_string()),
+            );
+            w.write_record(&row)?;
+        }
+        w.flush()?;
+        drop(w);
+        file.commit()
+    }
 }
 
 fn file_safe(v: &str) -> String {
@@ -156,85 +267,6 @@ fn file_safe(v: &str) -> String {
             }
         })
         .collect()
-}
-
-/// Runs every run of the plan on `jobs` threads (0: one per core); `on_done` is called as
-/// each finishes. Results come back in plan order.
-pub fn run_all(
-    runs: &[SweepRun],
-    options: &RunOptions,
-    jobs: usize,
-    interrupt: &AtomicBool,
-    on_done: impl Fn(usize) + Sync,
-) -> anyhow::Result<Vec<RunReport>> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("cannot start the worker threads")?;
-    let done = AtomicUsize::new(0);
-    pool.install(|| {
-        runs.par_iter()
-            .map(|run| {
-                let model = load_robot(&run.scene)?;
-                let report = run_scene(&run.scene, &model, options, interrupt)?;
-                on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                Ok(report)
-            })
-            .collect()
-    })
-}
-
-/// Writes the sweep table: one row per run, its varied values and figures of merit.
-pub fn write_table(path: &Path, runs: &[SweepRun], reports: &[RunReport]) -> anyhow::Result<()> {
-    let tmp = PathBuf::from(format!("{}.partial", path.display()));
-    let mut w =
-        csv::Writer::from_path(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
-    let keys: Vec<&str> = runs
-        .first()
-        .map(|r| r.assignments.iter().map(|(k, _)| k.as_str()).collect())
-        .unwrap_or_default();
-    let mut header: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
-    header.extend(
-        [
-            "name",
-            "status",
-            "duration [s]",
-            "rmse_position [m]",
-            "max_position_error [m]",
-            "final_position_error [m]",
-            "slip_time_right [s]",
-            "slip_time_left [s]",
-            "max_slip_ratio_right [1]",
-            "max_slip_ratio_left [1]",
-            "energy [J]",
-        ]
-        .map(String::from),
-    );
-    w.write_record(&header)?;
-    for (run, report) in runs.iter().zip(reports) {
-        let m = &report.summary.metrics;
-        let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
-        row.push(run.scene.name.clone());
-        row.push(report.summary.status.name().to_string());
-        for v in [
-            m.duration,
-            m.rmse_position,
-            m.max_position_error,
-            m.final_position_error,
-            m.slip_time[0],
-            m.slip_time[1],
-            m.max_slip_ratio[0],
-            m.max_slip_ratio[1],
-            m.energy,
-        ] {
-            row.push(v.to_string());
-        }
-        w.write_record(&row)?;
-    }
-    w.flush()?;
-    drop(w);
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
 }
 
 #[cfg(test)]

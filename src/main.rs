@@ -1,15 +1,15 @@
 //! `twmr`: the command line of twmr-sim. Parses arguments and calls the library; no physics
 //! or control here.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
 
-use twmr_sim::runner::{RunOptions, load_robot, run_scene};
+use twmr_sim::experiment::{Sweep, Variation};
+use twmr_sim::runner::{Progress, RunOptions, interrupt_on_ctrl_c, load_robot, run_scene};
+use twmr_sim::sample::Status;
 use twmr_sim::scene::Scene;
 
 /// Simulate a three-wheeled mobile robot with wheel slip in contact physics (Rapier), driven by
@@ -122,48 +122,31 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             rrd,
             compare,
         } => {
-            use twmr_sim::experiment;
             let variations = variations
                 .iter()
-                .map(|v| experiment::Variation::parse(v))
+                .map(|v| Variation::parse(v))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
             if compare {
                 overrides.push("analytic.enabled=true".into());
             }
-            let runs = experiment::plan(&scene, &overrides, &variations)?;
-            let base_name = runs
-                .first()
-                .map(|r| r.scene.name.split("__").next().unwrap_or("").to_string())
-                .unwrap_or_default();
-            let run_dir = out.join(format!("{base_name}.sweep"));
+            let sweep = Sweep::plan(&scene, &overrides, &variations, &out)?;
+            let interrupt = interrupt_on_ctrl_c()?;
+            let bar = progress_bar(sweep.runs.len(), "{prefix} [{bar:30}] {pos}/{len} runs");
+            bar.set_prefix(scene.display().to_string());
+            eprintln!("{} runs of {}", sweep.runs.len(), scene.display());
             let options = RunOptions {
-                out_dir: run_dir.clone(),
                 rrd,
-                progress: false,
                 ..RunOptions::default()
             };
-            let interrupt = Arc::new(AtomicBool::new(false));
-            let flag = interrupt.clone();
-            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-                .context("cannot install the Ctrl-C handler")?;
-            let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-                indicatif::ProgressBar::new(runs.len() as u64)
-            } else {
-                indicatif::ProgressBar::hidden()
-            };
-            eprintln!("{} runs of {}", runs.len(), scene.display());
-            let reports = experiment::run_all(&runs, &options, jobs, &interrupt, |n| {
-                bar.set_position(n as u64)
-            })?;
+            let reports = sweep.run(&options, jobs, &interrupt, |n| bar.set_position(n as u64))?;
             bar.finish_and_clear();
-            let table = out.join(format!("{base_name}.sweep.csv"));
-            experiment::write_table(&table, &runs, &reports)?;
+            let table = sweep.write_table(&reports)?;
             eprintln!(
                 "wrote {} and {} runs in {}",
                 table.display(),
-                runs.len(),
-                run_dir.display()
+                sweep.runs.len(),
+                sweep.run_dir.display()
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -174,31 +157,22 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         } => {
             let scene = Scene::load(&scene, &overrides)?;
             let model = load_robot(&scene)?;
-            let results = twmr_sim::bench::bench(&scene, &model, repeat)?;
-            println!(
-                "scene {} · {} s at dt = {} s ({} steps), {} substeps, record {} Hz",
-                scene.name,
-                scene.duration,
-                scene.physics.dt,
-                scene.total_steps(),
-                scene.physics.substeps,
-                scene.record.rate
-            );
-            let base = results[0].steps_per_second;
-            let closed = results[1].steps_per_second;
-            for r in &results {
-                println!(
-                    "{:<45} {:>10.0} steps/s  ({:.3} s; {:+.1} % time vs raw, {:.0} % of the closed loop's speed)",
-                    r.name,
-                    r.steps_per_second,
-                    r.seconds,
-                    (base / r.steps_per_second - 1.0) * 100.0,
-                    r.steps_per_second / closed * 100.0,
-                );
-            }
+            print!("{}", twmr_sim::bench::bench(&scene, &model, repeat)?);
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// A progress bar on stderr, drawn only on a terminal.
+fn progress_bar(len: usize, template: &str) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
 }
 
 /// `run` and `compare`: one scene with its outputs; `compare` turns the analytic models on.
@@ -212,19 +186,27 @@ fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
     for w in &model.warnings {
         eprintln!("warning: {}: {w}", model.urdf_path.display());
     }
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let flag = interrupt.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
-        .context("cannot install the Ctrl-C handler")?;
+    let interrupt = interrupt_on_ctrl_c()?;
     let options = RunOptions {
         out_dir: args.out,
         rrd: !args.no_rrd,
         connect: args.connect,
         spawn: args.spawn,
         csv: !args.no_csv,
-        progress: true,
     };
-    let report = run_scene(&scene, &model, &options, &interrupt)?;
+    let bar = progress_bar(
+        scene.total_steps(),
+        "{prefix} [{bar:30}] {percent:>3}% t = {msg} ({eta} left)",
+    );
+    bar.set_prefix(scene.name.clone());
+    let report = run_scene(&scene, &model, &options, &interrupt, |p: Progress| {
+        bar.set_position(p.step as u64);
+        bar.set_message(format!("{:.1} s", p.t));
+    })?;
+    bar.finish_and_clear();
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     let s = &report.summary;
     let m = &s.metrics;
     eprintln!(
@@ -255,7 +237,7 @@ fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
         println!("{}", serde_json::to_string_pretty(s)?);
     }
     Ok(match s.status {
-        twmr_sim::sim::Status::Interrupted => ExitCode::from(130),
+        Status::Interrupted => ExitCode::from(130),
         _ => ExitCode::SUCCESS,
     })
 }

@@ -1,8 +1,10 @@
-//! Figures of merit of a run, accumulated over every physics step.
+//! Figures of merit of a run, accumulated over every physics step, and the comparison of
+//! analytic and contact-physics slip. Both are observers fed the run's [`Sample`]s.
 
 use serde::Serialize;
 
-use crate::sim::Sample;
+use crate::sample::Sample;
+use crate::slip::SlipCriterion;
 
 /// Running figures of merit.
 #[derive(Debug, Clone, Serialize)]
@@ -67,8 +69,12 @@ impl Metrics {
         }
     }
 
-    /// Adds one physics step.
+    /// Adds one physics step. A sample whose state is not finite (the run diverged) is no
+    /// figure of merit and is left out.
     pub fn add(&mut self, s: &Sample) {
+        if !s.measurement.is_finite() {
+            return;
+        }
         let (ex, ey) = s.position_error();
         let e2 = ex * ex + ey * ey;
         self.samples += 1;
@@ -97,6 +103,49 @@ impl Metrics {
             self.max_torque[i] = self.max_torque[i].max(s.applied_torque[i].abs());
         }
         self.duration = s.t;
+    }
+}
+
+impl Metrics {
+    /// Every figure as (column name, unit, value), in the order of the type's fields, per-wheel
+    /// pairs split into `_right` and `_left`: the sweep table lists exactly these, so it cannot
+    /// drift from the type.
+    pub fn columns(&self) -> Vec<(String, &'static str, f64)> {
+        let value = serde_json::to_value(self).expect("metrics serialize");
+        let mut out = Vec::new();
+        for (name, v) in value.as_object().expect("a struct serializes to an object") {
+            let unit = unit_of(name);
+            match v {
+                serde_json::Value::Array(pair) => {
+                    for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
+                        out.push((format!("{name}_{}", side.name()), unit, number(v)));
+                    }
+                }
+                v => out.push((name.clone(), unit, number(v))),
+            }
+        }
+        out
+    }
+}
+
+/// A JSON number back as f64 (non-finite values serialize as null).
+fn number(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// The unit of a [`Metrics`] field, as its doc comment gives it.
+fn unit_of(field: &str) -> &'static str {
+    match field {
+        "rmse_position" | "rmse_x" | "rmse_y" | "max_position_error" | "final_position_error" => {
+            "m"
+        }
+        "final_heading_error" => "rad",
+        "slip_time" | "duration" => "s",
+        "max_slip_ratio" => "1",
+        "max_slip_speed" => "m/s",
+        "energy" => "J",
+        "max_torque" => "N*m",
+        _ => "",
     }
 }
 
@@ -170,8 +219,8 @@ pub struct SlipComparison {
 }
 
 impl SlipComparison {
-    /// Empty comparison; slip counts above `threshold` m/s.
-    pub fn new(dt: f64, threshold: f64) -> Self {
+    /// Empty comparison; measured slip is what `slip` says.
+    pub fn new(dt: f64, slip: &SlipCriterion) -> Self {
         SlipComparison {
             dt,
             steps: 0,
@@ -179,7 +228,8 @@ impl SlipComparison {
             sum_sq_twin: [0.0; 2],
             last_xy: None,
             measured_slip: format!(
-                "physics wheel in contact with |slip velocity| > {threshold} m/s"
+                "physics wheel in contact with |slip velocity| > {} m/s",
+                slip.threshold
             ),
             rms_slip_difference_predict: [0.0; 2],
             rms_slip_difference_twin: [0.0; 2],
@@ -199,7 +249,7 @@ impl SlipComparison {
     }
 
     /// Adds one physics step (samples without analytic data are ignored).
-    pub fn add(&mut self, s: &Sample, threshold: f64) {
+    pub fn add(&mut self, s: &Sample) {
         let Some(a) = s.analytic else { return };
         self.steps += 1;
         let n = self.steps as f64;
@@ -221,19 +271,19 @@ impl SlipComparison {
             self.sum_sq_twin[i] += d(a.twin_slip[i]);
             self.rms_slip_difference_predict[i] = (self.sum_sq_predict[i] / n).sqrt();
             self.rms_slip_difference_twin[i] = (self.sum_sq_twin[i] / n).sqrt();
-            let nominal = a.nominal_predicts_slip(i);
-            let paper = s.applied_torque[i].abs() > a.paper_limit[i];
-            let twin = a.twin_slip[i].0.hypot(a.twin_slip[i].1) > threshold;
+            let no_slip = a.no_slip_predicts_slip[i];
+            let paper = a.paper_predicts_slip[i];
+            let twin = a.twin_slipping[i];
             first(&mut self.onset_physics[i], measured);
             first(&mut self.onset_predict[i], a.predicted_slipping[i]);
-            first(&mut self.onset_no_slip_margin[i], nominal);
+            first(&mut self.onset_no_slip_margin[i], no_slip);
             first(&mut self.onset_paper[i], paper);
             let diff = |a: Option<f64>, b: Option<f64>| a.zip(b).map(|(a, b)| a - b);
             self.onset_difference_predict[i] = diff(self.onset_predict[i], self.onset_physics[i]);
             self.onset_difference_paper[i] = diff(self.onset_paper[i], self.onset_physics[i]);
             self.confusion_predict
                 .add(a.predicted_slipping[i], measured);
-            self.confusion_no_slip_margin.add(nominal, measured);
+            self.confusion_no_slip_margin.add(no_slip, measured);
             self.confusion_paper.add(paper, measured);
             self.confusion_twin.add(twin, measured);
         }
@@ -249,5 +299,22 @@ impl SlipComparison {
             self.twin_divergence.pop();
         }
         self.twin_divergence.push((s.t, divergence));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_metric_has_a_column_with_a_unit() {
+        let columns = Metrics::new(0.001).columns();
+        for (name, unit, _) in &columns {
+            assert!(!unit.is_empty(), "metric `{name}` has no unit");
+        }
+        let names: Vec<&str> = columns.iter().map(|c| c.0.as_str()).collect();
+        assert_eq!(names[0], "rmse_position");
+        assert!(names.contains(&"slip_time_right") && names.contains(&"max_torque_left"));
+        assert_eq!(*names.last().unwrap(), "duration");
     }
 }

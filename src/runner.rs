@@ -1,17 +1,23 @@
-//! One run of a scene with its outputs: the recording, the CSV table, the summary and a
-//! progress bar. The CLI and the tests call this same code.
+//! One run of a scene with its outputs: the recording, the CSV table, the comparison and the
+//! summary. The CLI, the sweeps and the tests call this same code. It draws nothing on the
+//! terminal: progress goes to a callback.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 
-use crate::metrics::SlipComparison;
-use crate::record::{CsvRecorder, RerunRecorder, RerunSinks, Summary};
+use crate::metrics::{Metrics, SlipComparison};
+use crate::output::{PartialFile, remove_stale, write_atomically};
+use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks};
 use crate::robot::RobotModel;
+use crate::sample::Status;
 use crate::scene::Scene;
-use crate::sim::{Simulation, Status};
+use crate::sim::Simulation;
+use crate::summary::Summary;
+use crate::surface::SurfaceMap;
+use crate::trajectory::Trajectory;
 
 /// What to write, and where.
 #[derive(Debug, Clone)]
@@ -26,8 +32,6 @@ pub struct RunOptions {
     pub spawn: bool,
     /// Write `<scene>.csv`.
     pub csv: bool,
-    /// Show a progress bar (only ever drawn on a terminal).
-    pub progress: bool,
 }
 
 impl Default for RunOptions {
@@ -38,10 +42,23 @@ impl Default for RunOptions {
             connect: None,
             spawn: false,
             csv: true,
-            progress: true,
         }
     }
 }
+
+/// How far a run has got, reported every [`PROGRESS_EVERY`] steps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Physics steps taken.
+    pub step: usize,
+    /// Physics steps of the whole run.
+    pub total_steps: usize,
+    /// Simulated time (s).
+    pub t: f64,
+}
+
+/// Steps between progress reports.
+pub const PROGRESS_EVERY: usize = 1000;
 
 /// The files a run wrote.
 #[derive(Debug, Clone)]
@@ -57,35 +74,75 @@ pub struct RunReport {
     /// Analytic vs physics slip, when the analytic models ran (also written to
     /// `<out>/<scene>.compare.json`).
     pub comparison: Option<(SlipComparison, PathBuf)>,
+    /// Warnings for the user (a recording that did not flush in time).
+    pub warnings: Vec<String>,
 }
 
-/// Output paths of a scene in a directory.
-pub fn output_paths(dir: &Path, scene: &Scene) -> (PathBuf, PathBuf, PathBuf) {
-    (
-        dir.join(format!("{}.rrd", scene.name)),
-        dir.join(format!("{}.csv", scene.name)),
-        dir.join(format!("{}.summary.json", scene.name)),
-    )
+/// The output files of a scene in a directory.
+#[derive(Debug, Clone)]
+pub struct OutputPaths {
+    /// `<scene>.rrd`.
+    pub rrd: PathBuf,
+    /// `<scene>.csv`.
+    pub csv: PathBuf,
+    /// `<scene>.summary.json`.
+    pub summary: PathBuf,
+    /// `<scene>.compare.json`.
+    pub compare: PathBuf,
+}
+
+impl OutputPaths {
+    /// The outputs of `scene` in `dir`.
+    pub fn new(dir: &Path, scene: &Scene) -> Self {
+        let file = |ext: &str| dir.join(format!("{}.{ext}", scene.name));
+        OutputPaths {
+            rrd: file("rrd"),
+            csv: file("csv"),
+            summary: file("summary.json"),
+            compare: file("compare.json"),
+        }
+    }
 }
 
 /// Loads the scene's robot; errors name the scene file, the key and the URDF.
 pub fn load_robot(scene: &Scene) -> anyhow::Result<RobotModel> {
     RobotModel::load(&scene.robot, &scene.robot.urdf).map_err(|e| {
-        let key = match e {
-            crate::robot::RobotError::Read { .. } => "robot.urdf: ",
-            crate::robot::RobotError::Invalid { .. } => "",
-        };
+        let key = e.scene_key().map(|k| format!("{k}: ")).unwrap_or_default();
         anyhow::anyhow!("{}: {key}{e}", scene.file.display())
     })
 }
 
-/// Runs a scene to the end (or until `interrupt` is set) and writes its outputs. The summary
-/// is written last, so a summary on disk means the other files are complete.
+/// A flag that Ctrl-C sets, for [`run_scene`] and the sweeps to stop at.
+pub fn interrupt_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    Ok(interrupt)
+}
+
+/// What the recording of `scene` shows.
+pub fn recording_setup(scene: &Scene) -> RecordingSetup {
+    RecordingSetup {
+        name: scene.name.clone(),
+        trajectory: Trajectory::new(&scene.trajectory),
+        duration: scene.duration,
+        start: [scene.initial.x, scene.initial.y],
+        analytic: scene.analytic.enabled,
+        torque_limits: scene.limiter.mode != crate::control::limiter::LimiterMode::Off,
+        params: scene.record.clone(),
+    }
+}
+
+/// Runs a scene to the end (or until `interrupt` is set) and writes its outputs;
+/// `on_progress` hears every [`PROGRESS_EVERY`] steps. The summary is written last, so a
+/// summary on disk means the other files are complete.
 pub fn run_scene(
     scene: &Scene,
     model: &RobotModel,
     options: &RunOptions,
     interrupt: &AtomicBool,
+    mut on_progress: impl FnMut(Progress),
 ) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(&options.out_dir).with_context(|| {
         format!(
@@ -93,125 +150,94 @@ pub fn run_scene(
             options.out_dir.display()
         )
     })?;
-    let (rrd_path, csv_path, summary_path) = output_paths(&options.out_dir, scene);
+    let paths = OutputPaths::new(&options.out_dir, scene);
     // Stale outputs of this scene must not stand beside (or be vouched for by) this run's
     // summary. The CSV and the recording are written under `.partial` names and renamed only
     // once complete, so a failed run leaves nothing that looks complete.
-    let compare_path = options.out_dir.join(format!("{}.compare.json", scene.name));
-    for stale in [&summary_path, &compare_path, &rrd_path, &csv_path] {
-        match std::fs::remove_file(stale) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(anyhow::anyhow!("cannot replace {}: {e}", stale.display()));
-            }
-            _ => {}
-        }
+    for stale in [&paths.summary, &paths.compare, &paths.rrd, &paths.csv] {
+        remove_stale(stale)?;
     }
-    let partial = |p: &Path| {
-        let mut name = p.as_os_str().to_owned();
-        name.push(".partial");
-        PathBuf::from(name)
-    };
-    let (rrd_partial, csv_partial) = (partial(&rrd_path), partial(&csv_path));
+    let (rrd_file, csv_file) = (PartialFile::new(&paths.rrd), PartialFile::new(&paths.csv));
 
-    let mut sim = Simulation::new(scene, model);
+    let surface = SurfaceMap::new(&scene.ground);
+    let mut sim = Simulation::new(scene, model, &surface);
     let sinks = RerunSinks {
-        file: options.rrd.then(|| rrd_partial.clone()),
+        file: options.rrd.then(|| rrd_file.partial().to_path_buf()),
         connect: options.connect.clone(),
         spawn: options.spawn,
     };
-    let mut rerun = if sinks.file.is_some() || sinks.connect.is_some() || sinks.spawn {
+    let mut rerun = if sinks.any() {
         Some(RerunRecorder::new(
             &sinks,
-            scene,
+            &recording_setup(scene),
             model,
-            sim.world().surface(),
+            &surface,
         )?)
     } else {
         None
     };
     let mut csv = if options.csv {
-        Some(CsvRecorder::create(&csv_partial, scene.analytic.enabled)?)
+        Some(CsvRecorder::create(
+            csv_file.partial(),
+            scene.analytic.enabled,
+        )?)
     } else {
         None
     };
-    let progress = if options.progress && std::io::stderr().is_terminal() {
-        let bar = indicatif::ProgressBar::new(sim.total_steps() as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:30}] {percent:>3}% t = {msg} ({eta} left)",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix(scene.name.clone());
-        bar
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
 
     let every = scene.steps_per_record();
-    let threshold = scene.physics.slip_threshold;
+    let total_steps = sim.total_steps();
+    let mut metrics = Metrics::new(scene.physics.dt);
     let mut comparison = scene
         .analytic
         .enabled
-        .then(|| SlipComparison::new(scene.physics.dt, threshold));
-    let result = sim.run(interrupt, |sample, world, last| -> anyhow::Result<()> {
+        .then(|| SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion()));
+    let result = sim.run(interrupt, |sample| -> anyhow::Result<()> {
+        metrics.add(sample);
         if let Some(c) = comparison.as_mut() {
-            c.add(sample, threshold);
+            c.add(sample);
         }
-        if sample.step.is_multiple_of(every) || last {
+        if sample.step.is_multiple_of(every) || sample.last {
             if let Some(r) = rerun.as_mut() {
-                r.push(sample, &world.body_poses())?;
+                r.push(sample)?;
             }
             if let Some(c) = csv.as_mut() {
                 c.push(sample)?;
             }
         }
-        if sample.step.is_multiple_of(1000) {
-            progress.set_position(sample.step as u64);
-            progress.set_message(format!("{:.1} s", sample.t));
+        if sample.step.is_multiple_of(PROGRESS_EVERY) {
+            on_progress(Progress {
+                step: sample.step,
+                total_steps,
+                t: sample.t,
+            });
         }
         Ok(())
     });
-    progress.finish_and_clear();
     // Finish the files whatever happened, so the recording gets its footer.
     let rerun_done = rerun.map(RerunRecorder::finish).transpose();
     let csv_done = csv.map(CsvRecorder::finish).transpose();
     let status: Status = result?;
-    rerun_done?;
+    let warnings: Vec<String> = rerun_done?.flatten().into_iter().collect();
     csv_done?;
-    let finalize = |from: &Path, to: &Path| {
-        std::fs::rename(from, to).with_context(|| format!("cannot write {}", to.display()))
-    };
-    if options.rrd {
-        finalize(&rrd_partial, &rrd_path)?;
-    }
-    if options.csv {
-        finalize(&csv_partial, &csv_path)?;
-    }
+    let rrd_path = options.rrd.then(|| rrd_file.commit()).transpose()?;
+    let csv_path = options.csv.then(|| csv_file.commit()).transpose()?;
 
-    let summary = Summary::new(
-        scene,
-        model,
-        status,
-        sim.steps_taken(),
-        sim.metrics().clone(),
-    );
+    let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
     let comparison = match comparison {
         Some(c) => {
-            let path = compare_path.clone();
-            std::fs::write(&path, serde_json::to_string_pretty(&c)?)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            let path = write_atomically(&paths.compare, serde_json::to_string_pretty(&c)?)?;
             Some((c, path))
         }
         None => None,
     };
-    summary.write(&summary_path)?;
+    summary.write(&paths.summary)?;
     Ok(RunReport {
         comparison,
         summary,
-        rrd_path: options.rrd.then_some(rrd_path),
-        csv_path: options.csv.then_some(csv_path),
-        summary_path,
+        rrd_path,
+        csv_path,
+        summary_path: paths.summary,
+        warnings,
     })
 }

@@ -1,84 +1,32 @@
 //! The fixed-step loop that wires the boxes together: measure → (control, at its rate) →
-//! motor limits → step, yielding one [`Sample`] per physics step.
+//! motor limits → step, yielding one [`Sample`] per physics step. Whoever observes the run
+//! (metrics, the slip comparison, the CSV, the recording) is fed those samples by the caller.
 //!
 //! Deterministic: no clocks, no randomness, no parallelism inside a run. The same scene gives
 //! bit-identical samples on one machine.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde::Serialize;
-
-use crate::analytic::beside::{AnalyticSample, Beside};
+use crate::analytic::AnalyticModels;
 use crate::control::{Command, Controller};
-use crate::metrics::Metrics;
-use crate::physics::{Measurement, World};
-use crate::robot::RobotModel;
+use crate::measurement::Measurement;
+use crate::physics::{PhysicsParams, World};
+use crate::robot::{RobotModel, Side};
+use crate::sample::{Sample, Status};
 use crate::scene::Scene;
-use crate::trajectory::{Reference, Trajectory};
-
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case", tag = "status", content = "reason")]
-pub enum Status {
-    /// Ran for the whole duration.
-    Completed,
-    /// The chassis tilted past the limit, or a wheel lost the ground for too long.
-    TippedOver(String),
-    /// The state became non-finite or left the ground.
-    Diverged(String),
-    /// Stopped by the user (Ctrl-C).
-    Interrupted,
-}
-
-impl Status {
-    /// Short name: `completed`, `tipped_over`, `diverged`, `interrupted`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Status::Completed => "completed",
-            Status::TippedOver(_) => "tipped_over",
-            Status::Diverged(_) => "diverged",
-            Status::Interrupted => "interrupted",
-        }
-    }
-}
-
-/// Everything known at one physics step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    /// Step index.
-    pub step: usize,
-    /// Simulated time (s).
-    pub t: f64,
-    /// The reference at t.
-    pub reference: Reference,
-    /// The physics' measurement at t.
-    pub measurement: Measurement,
-    /// The latest controller update (held between updates).
-    pub command: Command,
-    /// Torque the motors apply `[right, left]` (N·m), after their torque–speed limits.
-    pub applied_torque: [f64; 2],
-    /// Whether each wheel slips: in contact and |slip velocity| above the threshold.
-    pub slipping: [bool; 2],
-    /// The analytic models' view of the same instant, when they run.
-    pub analytic: Option<AnalyticSample>,
-}
-
-impl Sample {
-    /// World-frame position error of Q (m): (x_r − x, y_r − y).
-    pub fn position_error(&self) -> (f64, f64) {
-        (
-            self.reference.x - self.measurement.x,
-            self.reference.y - self.measurement.y,
-        )
-    }
-}
+use crate::slip::SlipCriterion;
+use crate::surface::SurfaceMap;
+use crate::trajectory::Trajectory;
 
 /// A run of one scene, stepped by [`Simulation::step`] or driven by [`Simulation::run`].
 pub struct Simulation {
-    scene: Scene,
     world: World,
     controller: Controller,
     trajectory: Trajectory,
+    analytic: Option<AnalyticModels>,
+    physics: PhysicsParams,
+    slip: SlipCriterion,
+    ground: SurfaceMap,
     steps_per_control: usize,
     total_steps: usize,
     step: usize,
@@ -86,20 +34,39 @@ pub struct Simulation {
     pending_torque: Option<[f64; 2]>,
     reference_theta: Option<f64>,
     lift_off: [f64; 2],
-    metrics: Metrics,
     status: Option<Status>,
-    analytic: Option<Beside>,
 }
 
 impl Simulation {
-    /// Sets up the world and controller of a scene.
-    pub fn new(scene: &Scene, model: &RobotModel) -> Self {
+    /// Sets up the world, controller and (if the scene asks) the analytic models of a scene,
+    /// for the robot `model` on the ground `surface` (both built once from the scene).
+    pub fn new(scene: &Scene, model: &RobotModel, surface: &SurfaceMap) -> Self {
         let steps_per_control = scene.steps_per_control();
         let control_dt = scene.physics.dt * steps_per_control as f64;
+        let slip = scene.physics.slip_criterion();
         Simulation {
-            world: World::new(model, scene),
-            controller: Controller::new(model, scene, control_dt),
+            world: World::new(model, surface, &scene.robot, &scene.physics, &scene.initial),
+            controller: Controller::new(
+                model,
+                &scene.controller,
+                &scene.limiter,
+                scene.physics.gravity,
+                control_dt,
+            ),
             trajectory: Trajectory::new(&scene.trajectory),
+            analytic: scene.analytic.enabled.then(|| {
+                AnalyticModels::new(
+                    model,
+                    surface,
+                    scene.physics.gravity,
+                    &scene.analytic,
+                    scene.limiter.paper_normal_force,
+                    slip,
+                )
+            }),
+            physics: scene.physics.clone(),
+            slip,
+            ground: surface.clone(),
             steps_per_control,
             total_steps: scene.total_steps(),
             step: 0,
@@ -107,35 +74,13 @@ impl Simulation {
             pending_torque: None,
             reference_theta: None,
             lift_off: [0.0; 2],
-            metrics: Metrics::new(scene.physics.dt),
             status: None,
-            analytic: None,
-            scene: scene.clone(),
         }
-        .with_analytic(scene.analytic.enabled, model)
-    }
-
-    fn with_analytic(mut self, enabled: bool, model: &RobotModel) -> Self {
-        if enabled {
-            self.analytic = Some(Beside::new(
-                model,
-                self.world.surface(),
-                self.scene.physics.gravity,
-                self.scene.analytic.normal_force == crate::scene::AnalyticNormals::Measured,
-                self.scene.physics.slip_threshold,
-            ));
-        }
-        self
     }
 
     /// The physics world.
     pub fn world(&self) -> &World {
         &self.world
-    }
-
-    /// The metrics so far.
-    pub fn metrics(&self) -> &Metrics {
-        &self.metrics
     }
 
     /// Physics steps taken so far.
@@ -169,25 +114,36 @@ impl Simulation {
         let reference = self.trajectory.sample(t, self.reference_theta);
         self.reference_theta = Some(reference.theta);
         // A non-finite state ends the run before it reaches the controller.
-        let diverged = Self::non_finite(&measurement);
-        if (self.step.is_multiple_of(self.steps_per_control) || self.command.is_none())
-            && diverged.is_none()
-        {
+        let finite = measurement.is_finite();
+        if (self.step.is_multiple_of(self.steps_per_control) || self.command.is_none()) && finite {
             self.command = Some(self.controller.update(&measurement, &reference));
         }
         let command = self.command.unwrap_or_default();
         let applied_torque = self.world.motor_torque(command.torque);
-        let threshold = self.scene.physics.slip_threshold;
-        let slipping = [0, 1].map(|i| {
-            let w = &measurement.wheels[i];
-            w.in_contact && w.slip_speed() > threshold
+        let slipping = measurement.wheels.map(|w| {
+            self.slip
+                .is_slipping(w.in_contact, (w.slip_long, w.slip_lat))
         });
-        let dt = self.scene.physics.dt;
+        let dt = self.physics.dt;
         let analytic = self
             .analytic
             .as_mut()
             .map(|a| a.step(&measurement, command.torque, dt));
-        let sample = Sample {
+        let end = if !finite {
+            Some(Status::Diverged(format!(
+                "non-finite state at t = {:.3} s",
+                measurement.t
+            )))
+        } else {
+            self.check(&measurement)
+                .or_else(|| (self.step >= self.total_steps).then_some(Status::Completed))
+        };
+        let last = end.is_some();
+        match end {
+            Some(status) => self.status = Some(status),
+            None => self.pending_torque = Some(applied_torque),
+        }
+        Some(Sample {
             step: self.step,
             t,
             reference,
@@ -196,22 +152,9 @@ impl Simulation {
             applied_torque,
             slipping,
             analytic,
-        };
-        if let Some(status) = diverged {
-            self.status = Some(status);
-            return Some(sample);
-        }
-        self.metrics.add(&sample);
-        if let Some(status) = self.check(&measurement) {
-            self.status = Some(status);
-            return Some(sample);
-        }
-        if self.step >= self.total_steps {
-            self.status = Some(Status::Completed);
-            return Some(sample);
-        }
-        self.pending_torque = Some(applied_torque);
-        Some(sample)
+            body_poses: self.world.body_poses(),
+            last,
+        })
     }
 
     /// Ends the run early.
@@ -221,17 +164,10 @@ impl Simulation {
         }
     }
 
-    fn non_finite(m: &Measurement) -> Option<Status> {
-        let finite = [m.x, m.y, m.z, m.theta, m.v, m.omega]
-            .iter()
-            .chain(m.wheels.iter().map(|w| &w.spin_rate))
-            .all(|v| v.is_finite());
-        (!finite).then(|| Status::Diverged(format!("non-finite state at t = {:.3} s", m.t)))
-    }
-
+    /// Whether the robot left the ground or tipped over.
     fn check(&mut self, m: &Measurement) -> Option<Status> {
-        let p = &self.scene.physics;
-        if !self.world.surface().contains(m.x, m.y) || m.z < -0.5 {
+        let p = &self.physics;
+        if !self.ground.contains(m.x, m.y) || m.z < -0.5 {
             return Some(Status::Diverged(format!(
                 "left the ground at t = {:.3} s, at ({:.2}, {:.2}) m",
                 m.t, m.x, m.y
@@ -254,7 +190,7 @@ impl Simulation {
             if self.lift_off[i] > p.lift_off_time {
                 return Some(Status::TippedOver(format!(
                     "{} wheel off the ground for {:.2} s at t = {:.3} s",
-                    crate::robot::Side::BOTH[i].name(),
+                    Side::of(i).name(),
                     self.lift_off[i],
                     m.t
                 )));
@@ -263,18 +199,19 @@ impl Simulation {
         None
     }
 
-    /// Runs to the end. `on_sample` sees every sample, with the world at the sample's instant
-    /// and whether it is the last one; `interrupt` stops the run when set.
+    /// Runs to the end. `on_sample` sees every sample (the last one with `last` set);
+    /// `interrupt` stops the run when set.
     pub fn run<E>(
         &mut self,
         interrupt: &AtomicBool,
-        mut on_sample: impl FnMut(&Sample, &World, bool) -> Result<(), E>,
+        mut on_sample: impl FnMut(&Sample) -> Result<(), E>,
     ) -> Result<Status, E> {
-        while let Some(sample) = self.step() {
+        while let Some(mut sample) = self.step() {
             if interrupt.load(Ordering::Relaxed) {
                 self.interrupt();
             }
-            on_sample(&sample, &self.world, self.status.is_some())?;
+            sample.last = self.status.is_some();
+            on_sample(&sample)?;
         }
         Ok(self.status.clone().unwrap_or(Status::Completed))
     }

@@ -1,32 +1,143 @@
-//! The friction map of the ground: a base μ with rectangular patches of their own μ.
+//! The ground and its friction map: the scene's `[ground]` parameters, and μ as a function of
+//! position (a base μ with rectangular patches of their own).
 //!
-//! One description serves the physics (one ground collider whose contacts get the μ of the
-//! map at their point, through a contact hook), the torque limiter (which may assume the μ
-//! under each wheel), the analytic models and the recording (which colours the ground by μ
-//! with the cells of [`SurfaceMap::cells`]).
+//! One map, built once per run next to the [`crate::robot::RobotModel`], serves the physics (one
+//! ground collider whose contacts get the μ of the map at their point, through a contact hook),
+//! the torque limiter (which may assume the μ under each wheel), the analytic models and the
+//! recording (which colours the ground by μ with the cells of [`SurfaceMap::cells`]).
 
-use crate::scene::GroundSpec;
+use serde::{Deserialize, Serialize};
 
-/// An axis-aligned rectangle of the ground with one friction coefficient.
+use crate::param::{self, ParamError};
+
+/// The ground: a plane of friction μ with rectangular patches of their own μ (`[ground]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundSpec {
+    /// Static friction coefficient μ_s of the ground (plain Coulomb: also μ_k).
+    #[serde(alias = "mu_static")]
+    pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    pub mu_kinetic: Option<f64>,
+    /// Half the side of the square ground (m), centred on the origin.
+    pub half_size: f64,
+    /// Rectangles with their own μ; a later patch wins where patches overlap.
+    pub patches: Vec<PatchSpec>,
+}
+
+impl Default for GroundSpec {
+    fn default() -> Self {
+        GroundSpec {
+            mu: 0.7,
+            mu_kinetic: None,
+            half_size: 50.0,
+            patches: Vec::new(),
+        }
+    }
+}
+
+/// A rectangle of the ground with its own friction.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatchSpec {
+    /// Lower corner (x, y) (m).
+    pub min: [f64; 2],
+    /// Upper corner (x, y) (m).
+    pub max: [f64; 2],
+    /// Static friction coefficient μ_s.
+    #[serde(alias = "mu_static")]
+    pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    #[serde(default)]
+    pub mu_kinetic: Option<f64>,
+}
+
+impl GroundSpec {
+    /// Checks every value against its physical range; keys relative to `[ground]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("mu", self.mu, "(friction coefficient)")?;
+        kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
+        param::positive("half_size", self.half_size, "(m)")?;
+        if self.half_size > 1e4 {
+            return Err(ParamError::new(
+                "half_size",
+                format!("got {}, expected at most 1e4 m", self.half_size),
+            ));
+        }
+        for (i, p) in self.patches.iter().enumerate() {
+            p.validate()
+                .map_err(|e| e.within(&format!("patches[{i}]")))?;
+        }
+        Ok(())
+    }
+}
+
+impl PatchSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("mu", self.mu, "(friction coefficient)")?;
+        kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
+        for j in 0..2 {
+            param::finite("min", self.min[j])?;
+            param::finite("max", self.max[j])?;
+            if self.max[j] <= self.min[j] {
+                return Err(ParamError::new(
+                    "max",
+                    format!(
+                        "got max {:?} min {:?}, expected max > min on both axes",
+                        self.max, self.min
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn kinetic_at_most_static(
+    key: &str,
+    mu_static: f64,
+    mu_kinetic: Option<f64>,
+) -> Result<(), ParamError> {
+    match mu_kinetic {
+        Some(k) if !(k.is_finite() && k >= 0.0 && k <= mu_static) => Err(ParamError::new(
+            key,
+            format!("got {k}, expected a kinetic friction coefficient in [0, μ_s = {mu_static}]"),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The friction coefficients of a contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Static μ_s: the most traction a sticking contact can transmit, per unit normal force.
+    pub mu_static: f64,
+    /// Kinetic μ_k (≤ μ_s): the traction of a sliding contact, per unit normal force.
+    pub mu_kinetic: f64,
+}
+
+/// An axis-aligned rectangle of the ground with one friction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cell {
     /// Lower corner (x, y) (m).
     pub min: [f64; 2],
     /// Upper corner (x, y) (m).
     pub max: [f64; 2],
-    /// Static friction coefficient μ_s.
-    pub mu: f64,
-    /// Kinetic friction coefficient μ_k (≤ μ_s).
-    pub mu_kinetic: f64,
+    /// Its friction.
+    pub friction: Friction,
+}
+
+impl Cell {
+    fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.min[0] && x < self.max[0] && y >= self.min[1] && y < self.max[1]
+    }
 }
 
 /// μ as a function of position on the ground.
 #[derive(Debug, Clone)]
 pub struct SurfaceMap {
-    /// μ_s outside every patch.
-    pub base_mu: f64,
-    /// μ_k outside every patch.
-    pub base_mu_kinetic: f64,
+    /// Friction outside every patch.
+    pub base: Friction,
     /// Half the side of the square ground (m).
     pub half_size: f64,
     /// Patches in scene order; a later one wins where they overlap.
@@ -36,9 +147,12 @@ pub struct SurfaceMap {
 impl SurfaceMap {
     /// The map of a scene's ground.
     pub fn new(ground: &GroundSpec) -> Self {
+        let friction = |mu: f64, kinetic: Option<f64>| Friction {
+            mu_static: mu,
+            mu_kinetic: kinetic.unwrap_or(mu),
+        };
         SurfaceMap {
-            base_mu: ground.mu,
-            base_mu_kinetic: ground.mu_kinetic.unwrap_or(ground.mu),
+            base: friction(ground.mu, ground.mu_kinetic),
             half_size: ground.half_size,
             patches: ground
                 .patches
@@ -46,8 +160,7 @@ impl SurfaceMap {
                 .map(|p| Cell {
                     min: p.min,
                     max: p.max,
-                    mu: p.mu,
-                    mu_kinetic: p.mu_kinetic.unwrap_or(p.mu),
+                    friction: friction(p.mu, p.mu_kinetic),
                 })
                 .collect(),
         }
@@ -55,30 +168,27 @@ impl SurfaceMap {
 
     /// μ_s at (x, y).
     pub fn mu_at(&self, x: f64, y: f64) -> f64 {
-        self.friction_at(x, y).0
+        self.friction_at(x, y).mu_static
     }
 
-    /// (μ_s, μ_k) at (x, y).
-    pub fn friction_at(&self, x: f64, y: f64) -> (f64, f64) {
+    /// The friction at (x, y).
+    pub fn friction_at(&self, x: f64, y: f64) -> Friction {
         self.patches
             .iter()
             .rev()
-            .find(|c| x >= c.min[0] && x < c.max[0] && y >= c.min[1] && y < c.max[1])
-            .map_or((self.base_mu, self.base_mu_kinetic), |c| {
-                (c.mu, c.mu_kinetic)
-            })
+            .find(|c| c.contains(x, y))
+            .map_or(self.base, |c| c.friction)
     }
 
-    /// Whether the friction varies over the ground or between static and kinetic.
+    /// Whether the friction is the same everywhere and static equals kinetic.
     pub fn is_uniform_coulomb(&self) -> bool {
-        self.patches.is_empty() && self.base_mu == self.base_mu_kinetic
+        self.patches.is_empty() && self.base.mu_static == self.base.mu_kinetic
     }
 
     /// Whether (x, y) is on the ground at all.
     pub fn contains(&self, x: f64, y: f64) -> bool {
         x.abs() <= self.half_size && y.abs() <= self.half_size
     }
-
     /// Non-overlapping cells covering the whole ground, each with one μ: the grid made by all
     /// patch edges, with equal-μ neighbours along x merged.
     pub fn cells(&self) -> Vec<Cell> {
@@ -100,9 +210,9 @@ impl SurfaceMap {
             let mut run: Option<Cell> = None;
             for i in 0..xs.len() - 1 {
                 let (x0, x1) = (xs[i], xs[i + 1]);
-                let (mu, mu_kinetic) = self.friction_at((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+                let friction = self.friction_at((x0 + x1) / 2.0, (y0 + y1) / 2.0);
                 match &mut run {
-                    Some(c) if c.mu == mu && c.mu_kinetic == mu_kinetic => c.max[0] = x1,
+                    Some(c) if c.friction == friction => c.max[0] = x1,
                     _ => {
                         if let Some(c) = run.take() {
                             cells.push(c);
@@ -110,8 +220,7 @@ impl SurfaceMap {
                         run = Some(Cell {
                             min: [x0, y0],
                             max: [x1, y1],
-                            mu,
-                            mu_kinetic,
+                            friction,
                         });
                     }
                 }
@@ -125,7 +234,6 @@ impl SurfaceMap {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::PatchSpec;
 
     #[test]
     fn cells_tile_the_ground_and_carry_the_patch_mu() {
@@ -159,7 +267,7 @@ mod tests {
         );
         for c in &cells {
             let centre = [(c.min[0] + c.max[0]) / 2.0, (c.min[1] + c.max[1]) / 2.0];
-            assert_eq!(c.mu, map.mu_at(centre[0], centre[1]));
+            assert_eq!(c.friction, map.friction_at(centre[0], centre[1]));
         }
         assert_eq!(map.mu_at(1.0, 0.5), 0.1);
         assert_eq!(map.mu_at(3.0, 0.5), 0.3, "the later patch wins");

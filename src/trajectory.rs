@@ -5,7 +5,121 @@
 //! ω_r = (ẋÿ − ẏẍ)/v_r², v̇_r = (ẋẍ + ẏÿ)/v_r, and
 //! ω̇_r = (ẋ y⃛ − ẏ x⃛)/v_r² − 2 ω_r v̇_r / v_r.
 
-use crate::scene::TrajectorySpec;
+use serde::{Deserialize, Serialize};
+
+use crate::param::{self, ParamError};
+
+/// A reference trajectory with analytic derivatives (`[trajectory]` in a scene).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
+pub enum TrajectorySpec {
+    /// x = cx + r cos(ωt + φ), y = cy + r sin(ωt + φ).
+    Circle {
+        /// Centre (m).
+        center: [f64; 2],
+        /// m.
+        radius: f64,
+        /// rad/s (> 0 counter-clockwise).
+        omega: f64,
+        /// rad.
+        #[serde(default)]
+        phase: f64,
+    },
+    /// x = (r0 + g t) cos(ωt), y = (r0 + g t) sin(ωt) (paper eq. 36–37).
+    Spiral {
+        /// Initial radius (m).
+        r0: f64,
+        /// Radius growth rate (m/s).
+        growth: f64,
+        /// rad/s.
+        omega: f64,
+    },
+    /// x = cx + ax cos(ωx t), y = cy + ay sin(ωy t): the paper's figure-eight with ωy = 2ωx.
+    Lissajous {
+        /// Centre (m).
+        center: [f64; 2],
+        /// (ax, ay) (m).
+        amplitude: [f64; 2],
+        /// (ωx, ωy) (rad/s).
+        omega: [f64; 2],
+    },
+    /// A straight line from `start` along `heading` at `speed`, stepping to `speed_after` at
+    /// `step_time` (the position stays continuous; the speed steps).
+    Line {
+        /// Start point (m).
+        start: [f64; 2],
+        /// rad.
+        heading: f64,
+        /// m/s.
+        speed: f64,
+        /// m/s after `step_time`; absent: `speed` throughout.
+        #[serde(default)]
+        speed_after: Option<f64>,
+        /// s.
+        #[serde(default)]
+        step_time: f64,
+    },
+}
+
+impl TrajectorySpec {
+    /// Checks the values; keys relative to `[trajectory]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        use param::{finite, non_negative, positive};
+        match self {
+            TrajectorySpec::Circle {
+                center,
+                radius,
+                omega,
+                phase,
+            } => {
+                finite("center", center[0])?;
+                finite("center", center[1])?;
+                positive("radius", *radius, "(m)")?;
+                finite("omega", *omega)?;
+                if *omega == 0.0 {
+                    return Err(ParamError::new(
+                        "omega",
+                        "got 0, expected a non-zero angular rate (rad/s)",
+                    ));
+                }
+                finite("phase", *phase)?;
+            }
+            TrajectorySpec::Spiral { r0, growth, omega } => {
+                positive("r0", *r0, "(m)")?;
+                non_negative("growth", *growth, "(m/s)")?;
+                positive("omega", *omega, "(rad/s)")?;
+            }
+            TrajectorySpec::Lissajous {
+                center,
+                amplitude,
+                omega,
+            } => {
+                for j in 0..2 {
+                    finite("center", center[j])?;
+                    positive("amplitude", amplitude[j], "(m)")?;
+                    positive("omega", omega[j], "(rad/s)")?;
+                }
+            }
+            TrajectorySpec::Line {
+                start,
+                heading,
+                speed,
+                speed_after,
+                step_time,
+            } => {
+                finite("start", start[0])?;
+                finite("start", start[1])?;
+                finite("heading", *heading)?;
+                positive("speed", *speed, "(m/s)")?;
+                if let Some(v) = speed_after {
+                    positive("speed_after", *v, "(m/s)")?;
+                }
+                non_negative("step_time", *step_time, "(s)")?;
+            }
+        }
+        Ok(())
+    }
+}
 
 /// The reference at one instant.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

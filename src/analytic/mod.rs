@@ -8,13 +8,47 @@
 //! of [`Params::mass_matrix`], and the rotating frame the velocity-product forces
 //! (m r (w + d r), −m r u, −m d r u) on (u, w, r).
 
-pub mod beside;
+mod lockstep;
 pub mod rolling;
 pub mod slip;
 
-use nalgebra::{Matrix5, Vector5};
+pub use lockstep::{AnalyticModels, AnalyticSample, measured_state};
 
-use crate::robot::RobotModel;
+use nalgebra::{Matrix5, Vector5};
+use serde::{Deserialize, Serialize};
+
+use crate::normal_force::NormalForceSource;
+use crate::param::ParamError;
+use crate::robot::{RobotModel, Side};
+use crate::slip::SlipCriterion;
+
+/// The analytic models beside the physics (`[analytic]`; `twmr compare` turns them on).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalyticParams {
+    /// Run the twin and the predictors every step.
+    pub enabled: bool,
+    /// Normal loads of the predictor: "measured" (contact forces), "model" (statics plus load
+    /// transfer), "static", or "paper" (`limiter.paper_normal_force`). The twin always uses the
+    /// model's.
+    pub normal_force: NormalForceSource,
+}
+
+impl Default for AnalyticParams {
+    fn default() -> Self {
+        AnalyticParams {
+            enabled: false,
+            normal_force: NormalForceSource::Measured,
+        }
+    }
+}
+
+impl AnalyticParams {
+    /// Nothing to range-check today; here so every table validates the same way.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        Ok(())
+    }
+}
 
 /// Parameters of the planar models, all from the [`RobotModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,41 +57,35 @@ pub struct Params {
     pub mass: f64,
     /// COM offset ahead of Q along the heading d (m).
     pub com_offset: f64,
-    /// COM height above the ground h (m), for load transfer.
-    pub com_height: f64,
     /// Yaw inertia about the COM I_c (kg·m²), wheels included.
     pub yaw_inertia_com: f64,
-    /// Wheel spin inertia I_w (kg·m²).
+    /// Wheel spin inertia I_w (kg·m²), the mean of the two wheels'.
     pub wheel_inertia: f64,
     /// Wheel radius R (m).
     pub wheel_radius: f64,
     /// Half track a (m).
     pub half_track: f64,
-    /// Caster contact x relative to Q along the heading (m, negative behind).
-    pub caster_x: f64,
-    /// Gravity (m/s²).
-    pub gravity: f64,
 }
 
 impl Params {
-    /// The parameters of a robot under gravity g.
-    pub fn new(model: &RobotModel, gravity: f64) -> Self {
+    /// The parameters of a robot.
+    pub fn new(model: &RobotModel) -> Self {
         let d = model.com_offset();
         let forward = model.forward_in_chassis.into_inner();
-        let com_height = model.q_height() + d.z;
-        let mass = model.mass();
         let inertia = model.inertia_in_chassis();
         Params {
-            mass,
+            mass: model.mass(),
             com_offset: d.dot(&forward),
-            com_height,
             yaw_inertia_com: inertia[(2, 2)],
             wheel_inertia: (model.wheels[0].spin_inertia + model.wheels[1].spin_inertia) / 2.0,
             wheel_radius: model.wheel_radius(),
             half_track: model.half_track(),
-            caster_x: (model.caster.contact_in_chassis - model.q_in_chassis).dot(&forward),
-            gravity,
         }
+    }
+
+    /// y of wheel i in the robot frame: −a on the right, +a on the left.
+    pub fn wheel_y(&self, wheel: usize) -> f64 {
+        Side::of(wheel).y_sign() * self.half_track
     }
 
     /// The mass matrix of (u, w, r, γ̇_R, γ̇_L).
@@ -86,31 +114,6 @@ impl Params {
             torque[0],
             torque[1],
         )
-    }
-
-    /// Static normal loads `[right, left, caster]` (N) plus load transfer from the body-frame
-    /// COM acceleration (a_x, a_y): pitch moves load between the axle and the caster, roll
-    /// between the wheels.
-    pub fn normal_loads(&self, a_x: f64, a_y: f64) -> [f64; 3] {
-        let (m, g, d, h, xc) = (
-            self.mass,
-            self.gravity,
-            self.com_offset,
-            self.com_height,
-            self.caster_x,
-        );
-        // Moments about the axle line (wheels at x = 0): caster carries N_c with
-        // N_c·(−xc) = m g (−d) + m a_x h  (braking, a_x < 0, unloads the caster).
-        let caster = (m * (g * (-d) + a_x * h) / (-xc)).max(0.0);
-        let axle = (m * g - caster).max(0.0);
-        // Roll: moments about the COM, a (N_R − N_L) = m a_y h — turning left (a_y > 0) loads
-        // the outer, right wheel.
-        let diff = m * a_y * h / self.half_track;
-        [
-            ((axle + diff) / 2.0).max(0.0),
-            ((axle - diff) / 2.0).max(0.0),
-            caster,
-        ]
     }
 }
 
@@ -149,61 +152,22 @@ impl State {
         self.theta += r * dt;
     }
 
-    /// Slip ratio of wheel i, κ = s_x / max(|R γ̇_i|, |u_i|, ε) (the physics' definition).
-    pub fn slip_ratio(&self, p: &Params, i: usize) -> f64 {
-        let y_i = if i == 0 { -p.half_track } else { p.half_track };
+    /// Slip ratio of wheel i ([`SlipCriterion::slip_ratio`], the physics' definition).
+    pub fn slip_ratio(&self, p: &Params, i: usize, criterion: &SlipCriterion) -> f64 {
         let v = &self.velocity;
         let rolling = p.wheel_radius * v[3 + i];
-        let ground = v[0] - v[2] * y_i;
+        let ground = v[0] - v[2] * p.wheel_y(i);
         let (sx, _) = self.slip(p, i);
-        (sx / rolling
-            .abs()
-            .max(ground.abs())
-            .max(crate::physics::SLIP_RATIO_EPSILON))
-        .clamp(-1.0, 1.0)
+        criterion.slip_ratio(sx, rolling, ground)
     }
 
     /// Contact-point slip of wheel i (0 = right at y = −a, 1 = left): (s_x, s_y) with
     /// s_x = R γ̇_i − (u − r y_i), s_y = w.
     pub fn slip(&self, p: &Params, i: usize) -> (f64, f64) {
-        let y_i = if i == 0 { -p.half_track } else { p.half_track };
         let v = &self.velocity;
-        (p.wheel_radius * v[3 + i] - (v[0] - v[2] * y_i), v[1])
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn params() -> Params {
-        Params {
-            mass: 10.2,
-            com_offset: -0.0435,
-            com_height: 0.0915,
-            yaw_inertia_com: 0.11,
-            wheel_inertia: 0.002,
-            wheel_radius: 0.0635,
-            half_track: 0.1,
-            caster_x: -0.22,
-            gravity: 9.81,
-        }
-    }
-
-    #[test]
-    fn load_transfer_moves_load_outward_in_a_turn_and_forward_under_braking() {
-        let p = params();
-        let weight = p.mass * p.gravity;
-        let rest = p.normal_loads(0.0, 0.0);
-        assert!((rest.iter().sum::<f64>() - weight).abs() < 1e-9);
-        assert!((rest[0] - rest[1]).abs() < 1e-12);
-        // Turning left (a_y > 0): the outer, right wheel gains a·(N_R − N_L) = m a_y h.
-        let turn = p.normal_loads(0.0, 2.0);
-        assert!((turn.iter().sum::<f64>() - weight).abs() < 1e-9);
-        let expected = p.mass * 2.0 * p.com_height / p.half_track;
-        assert!((turn[0] - turn[1] - expected).abs() < 1e-9, "{turn:?}");
-        // Braking (a_x < 0) unloads the rear caster onto the wheels.
-        let brake = p.normal_loads(-2.0, 0.0);
-        assert!(brake[2] < rest[2] && brake[0] > rest[0]);
+        (
+            p.wheel_radius * v[3 + i] - (v[0] - v[2] * p.wheel_y(i)),
+            v[1],
+        )
     }
 }

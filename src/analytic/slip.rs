@@ -20,15 +20,7 @@
 use nalgebra::{Matrix2, Matrix3, Matrix5, RowVector5, Vector2, Vector3, Vector5};
 
 use super::{Params, State};
-
-/// Friction coefficients of one wheel's contact.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
-    /// Static μ_s.
-    pub mu_static: f64,
-    /// Kinetic μ_k (≤ μ_s).
-    pub mu_kinetic: f64,
-}
+use crate::surface::Friction;
 
 /// The result of one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -283,13 +275,10 @@ mod tests {
         Params {
             mass: 10.2,
             com_offset: -0.0435,
-            com_height: 0.0915,
             yaw_inertia_com: 0.11,
             wheel_inertia: 0.002,
             wheel_radius: 0.0635,
             half_track: 0.1,
-            caster_x: -0.22,
-            gravity: 9.81,
         }
     }
 

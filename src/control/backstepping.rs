@@ -1,17 +1,42 @@
 //! The backstepping position controller (paper sec. 3.1, Kanayama 1990) and the shaping of its
 //! output to what the robot can do.
 
+use serde::{Deserialize, Serialize};
+
+use crate::param::{self, ParamError};
 use crate::trajectory::{Reference, wrap_angle};
 
-/// Gains of eq. (27), all > 0.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Gains of Kanayama's law, eq. (27) (keys `controller.k1`, `k2`, `k3`). Defaults from
+/// DESIGN.md item 9: they converge in the corrected analytic closed loop on all three paths.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Gains {
-    /// On x_e (1/s).
+    /// On x_e (1/s): v = v_r cos θ_e + k1 x_e.
     pub k1: f64,
-    /// On y_e (rad/m²).
+    /// On y_e (rad/m², multiplied by v_r in ω): ω = ω_r + v_r (k2 y_e + k3 sin θ_e).
     pub k2: f64,
-    /// On sin θ_e (rad/m).
+    /// On sin θ_e (rad/m, multiplied by v_r in ω).
     pub k3: f64,
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Gains {
+            k1: 1.0,
+            k2: 1.0,
+            k3: 2.0,
+        }
+    }
+}
+
+impl Gains {
+    /// Each gain finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (k, v) in [("k1", self.k1), ("k2", self.k2), ("k3", self.k3)] {
+            param::non_negative(k, v, "(gain)")?;
+        }
+        Ok(())
+    }
 }
 
 /// Tracking error in the robot frame, eq. (21)–(22).
@@ -52,17 +77,40 @@ pub fn kanayama(gains: &Gains, reference: &Reference, error: &TrackingError) -> 
     (v, omega)
 }
 
-/// Limits of the velocity command.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Limits of the velocity command (keys `controller.v_max`, `a_max`, `omega_max`,
+/// `alpha_max`): what the motors and the tip-over limit allow.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct CommandLimits {
     /// |v_d| (m/s).
     pub v_max: f64,
-    /// |v̇_d| (m/s²).
+    /// |v̇_d| (m/s²). This robot tips forward above ≈ 4.6 m/s² of braking.
     pub a_max: f64,
     /// |ω_d| (rad/s).
     pub omega_max: f64,
     /// |ω̇_d| (rad/s²).
     pub alpha_max: f64,
+}
+
+impl Default for CommandLimits {
+    fn default() -> Self {
+        CommandLimits {
+            v_max: 1.5,
+            a_max: 1.0,
+            omega_max: 1.5,
+            alpha_max: 3.0,
+        }
+    }
+}
+
+impl CommandLimits {
+    /// Each limit finite and > 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::positive("v_max", self.v_max, "(m/s)")?;
+        param::positive("a_max", self.a_max, "(m/s²)")?;
+        param::positive("omega_max", self.omega_max, "(rad/s)")?;
+        param::positive("alpha_max", self.alpha_max, "(rad/s²)")
+    }
 }
 
 /// A desired velocity with its time derivative.

@@ -1,7 +1,60 @@
 //! The torque limiter against wheel slip (paper sec. 3.3), in the paper's form and in two
 //! consistent forms (DESIGN.md item 4).
 
-use crate::scene::LimiterMode;
+use serde::{Deserialize, Serialize};
+
+use crate::normal_force::NormalForceSource;
+use crate::param::{self, ParamError};
+
+/// How the torque limiter bounds each wheel's torque (`limiter.mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimiterMode {
+    /// No limit but the motor's.
+    Off,
+    /// Eq. (33)–(35) as printed: τ_max = μ N (m_w R² + 2 I_wy) / (m_w R).
+    Paper,
+    /// Consistent with eq. (31): τ_max = μ N (m_w R² + I_wy) / (m_w R).
+    Wheel,
+    /// Physically derived for a wheel that drives the robot: |τ − I_w γ̈_d| ≤ μ N R.
+    Traction,
+}
+
+/// The torque limiter's parameters (`[limiter]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimiterParams {
+    /// Limiter law.
+    pub mode: LimiterMode,
+    /// Source of each wheel's N.
+    pub normal_force: NormalForceSource,
+    /// N used by `normal_force = "paper"` (N): Table 1's N_r.
+    pub paper_normal_force: f64,
+    /// The μ_s the limiter assumes; absent: the true μ of the surface under each wheel.
+    pub mu: Option<f64>,
+}
+
+impl Default for LimiterParams {
+    fn default() -> Self {
+        LimiterParams {
+            mode: LimiterMode::Off,
+            normal_force: NormalForceSource::Static,
+            paper_normal_force: 98.1,
+            mu: None,
+        }
+    }
+}
+
+impl LimiterParams {
+    /// Checks the values; keys relative to `[limiter]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::positive("paper_normal_force", self.paper_normal_force, "(N)")?;
+        if let Some(mu) = self.mu {
+            param::non_negative("mu", mu, "(friction coefficient)")?;
+        }
+        Ok(())
+    }
+}
 
 /// What the limiter knows of one wheel.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,8 +79,28 @@ pub struct WheelParams {
     pub spin_inertia: f64,
 }
 
+impl From<&crate::robot::WheelModel> for WheelParams {
+    fn from(w: &crate::robot::WheelModel) -> Self {
+        WheelParams {
+            mass: w.mass,
+            radius: w.radius,
+            spin_inertia: w.spin_inertia,
+        }
+    }
+}
+
 /// The admissible torque interval of one wheel, `[lower, upper]` (N·m).
 pub type TorqueBounds = [f64; 2];
+
+/// The paper's torque limit, eq. (33)–(35) exactly as printed (N·m):
+/// τ_max = μ_s N (m_w R² + 2 I_wy) / (m_w R), for μ_s `mu` and N `normal_force` (N).
+///
+/// NOTE: the only home of eq. (33): the `paper` limiter mode and the analytic side's "paper
+/// criterion" (slip when |τ| > τ_max) both call this.
+pub fn paper_limit(wheel: &WheelParams, mu: f64, normal_force: f64) -> f64 {
+    let (m_w, r, i_w) = (wheel.mass, wheel.radius, wheel.spin_inertia);
+    mu * normal_force * (m_w * r * r + 2.0 * i_w) / (m_w * r)
+}
 
 /// The bounds the limiter puts on one wheel's torque.
 pub fn bounds(mode: LimiterMode, wheel: &WheelParams, input: &WheelLimitInput) -> TorqueBounds {
@@ -35,9 +108,8 @@ pub fn bounds(mode: LimiterMode, wheel: &WheelParams, input: &WheelLimitInput) -
     let traction = input.mu * input.normal_force;
     match mode {
         LimiterMode::Off => [f64::NEG_INFINITY, f64::INFINITY],
-        // Eq. (33)–(35) exactly as printed: τ_max = μ_s N (m_w R² + 2 I_wy) / (m_w R).
         LimiterMode::Paper => {
-            let t = traction * (m_w * r * r + 2.0 * i_w) / (m_w * r);
+            let t = paper_limit(wheel, input.mu, input.normal_force);
             [-t, t]
         }
         // Eq. (31) inverted at F_long = μ_s N: τ_max = μ_s N (m_w R² + I_wy) / (m_w R), the

@@ -6,13 +6,85 @@ pub mod backstepping;
 pub mod limiter;
 pub mod velocity;
 
-use crate::physics::Measurement;
-use crate::robot::RobotModel;
-use crate::scene::{LimiterMode, NormalForceSource, Scene, VelocityLaw};
+use serde::{Deserialize, Serialize};
+
+use crate::measurement::Measurement;
+use crate::normal_force::{NormalForceSource, NormalForces};
+use crate::param::{self, ParamError};
+use crate::robot::{RobotModel, Side};
 use crate::trajectory::Reference;
 use backstepping::{CommandLimits, CommandShaper, Gains, TrackingError, VelocityCommand};
-use limiter::{TorqueBounds, WheelLimitInput, WheelParams};
-use velocity::{Plant, VelocityLoop, WheelEffort};
+use limiter::{LimiterMode, LimiterParams, TorqueBounds, WheelLimitInput, WheelParams};
+use velocity::{PaperGains, Plant, SmcGains, VelocityLaw, VelocityLoop, WheelEffort};
+
+/// The controller's parameters (`[controller]`): one flat table in the scene, each group owned
+/// by the part of the controller that uses it.
+///
+/// NOTE: the groups are `#[serde(flatten)]`ed; serde then reports a bad value inside one by
+/// the table's path only, so [`ControllerParams::locate_error`] finds its key.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Control rate (Hz); must divide the physics rate. 0 means every physics step.
+    pub rate: f64,
+    /// Backstepping gains k1, k2, k3.
+    #[serde(flatten)]
+    pub gains: Gains,
+    /// Command limits v_max, a_max, omega_max, alpha_max.
+    #[serde(flatten)]
+    pub limits: CommandLimits,
+    /// Velocity-loop law.
+    pub velocity_law: VelocityLaw,
+    /// Add the COM-offset terms (−m d ω² to F₁, m d v ω to τ₂) that the paper drops by
+    /// assuming the COM at Q (eq. 16–17). Our robot's COM is 4.35 cm behind the axle: without
+    /// them the paper law holds a steady 2.7 cm offset on the 10 m circle.
+    pub com_compensation: bool,
+    /// Gains of the `paper` law, k_a and k_b.
+    #[serde(flatten)]
+    pub paper: PaperGains,
+    /// Parameters of the `smc` law.
+    #[serde(flatten)]
+    pub smc: SmcGains,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            rate: 0.0,
+            gains: Gains::default(),
+            limits: CommandLimits::default(),
+            velocity_law: VelocityLaw::Paper,
+            com_compensation: true,
+            paper: PaperGains::default(),
+            smc: SmcGains::default(),
+        }
+    }
+}
+
+impl ControllerParams {
+    /// Checks the values; keys relative to `[controller]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("rate", self.rate, "(Hz; 0 = physics rate)")?;
+        self.gains.validate()?;
+        self.paper.validate()?;
+        self.smc.validate()?;
+        self.limits.validate()
+    }
+
+    /// The key and message of a deserialization error inside a flattened group of `table`
+    /// (the `[controller]` table), if there is one.
+    pub fn locate_error(table: &toml::Table) -> Option<ParamError> {
+        fn probe<T: serde::de::DeserializeOwned>(table: &toml::Table) -> Option<ParamError> {
+            serde_path_to_error::deserialize::<_, T>(toml::Value::Table(table.clone()))
+                .err()
+                .map(|e| ParamError::new(e.path().to_string(), e.inner().message()))
+        }
+        probe::<Gains>(table)
+            .or_else(|| probe::<CommandLimits>(table))
+            .or_else(|| probe::<PaperGains>(table))
+            .or_else(|| probe::<SmcGains>(table))
+    }
+}
 
 /// Everything the controller decided at one update.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -41,68 +113,46 @@ pub struct Controller {
     velocity_loop: VelocityLoop,
     plant: Plant,
     limiter_mode: LimiterMode,
-    normal_source: NormalForceSource,
-    paper_normal_force: f64,
-    static_normal: [f64; 2],
+    normal_forces: NormalForces,
     assumed_mu: Option<f64>,
     wheels: [WheelParams; 2],
     dt: f64,
 }
 
 impl Controller {
-    /// The controller of `scene` for `model`, updated every `dt` seconds.
-    pub fn new(model: &RobotModel, scene: &Scene, dt: f64) -> Self {
-        let c = &scene.controller;
-        let velocity_loop = match c.velocity_law {
-            VelocityLaw::Paper => VelocityLoop::Paper {
-                k_a: c.k_a,
-                k_b: c.k_b,
-            },
-            VelocityLaw::Smc => VelocityLoop::Smc {
-                lambda: c.smc_lambda,
-                gain_v: c.smc_gain_v,
-                gain_omega: c.smc_gain_omega,
-                boundary: c.smc_boundary,
-                integral_v: 0.0,
-                integral_omega: 0.0,
-            },
-        };
-        let loads = model.static_normal_loads(scene.physics.gravity);
-        let wheel = |i: usize| WheelParams {
-            mass: model.wheels[i].mass,
-            radius: model.wheels[i].radius,
-            spin_inertia: model.wheels[i].spin_inertia,
-        };
+    /// The controller for `model` with `params` and `limiter`, under gravity g (m/s², for the
+    /// static loads), updated every `dt` seconds.
+    pub fn new(
+        model: &RobotModel,
+        params: &ControllerParams,
+        limiter: &LimiterParams,
+        gravity: f64,
+        dt: f64,
+    ) -> Self {
         Controller {
-            gains: Gains {
-                k1: c.k1,
-                k2: c.k2,
-                k3: c.k3,
-            },
-            shaper: CommandShaper::new(CommandLimits {
-                v_max: c.v_max,
-                a_max: c.a_max,
-                omega_max: c.omega_max,
-                alpha_max: c.alpha_max,
-            }),
-            velocity_loop,
+            gains: params.gains,
+            shaper: CommandShaper::new(params.limits),
+            velocity_loop: VelocityLoop::new(params.velocity_law, params.paper, params.smc),
             plant: Plant {
-                mass: model.effective_mass(),
-                yaw_inertia: model.effective_yaw_inertia(),
+                effective_mass: model.effective_mass(),
+                effective_yaw_inertia: model.effective_yaw_inertia(),
                 wheel_radius: model.wheel_radius(),
                 half_track: model.half_track(),
-                mass_times_com_offset: if c.com_compensation {
+                mass_times_com_offset: if params.com_compensation {
                     model.mass() * model.com_offset().dot(&model.forward_in_chassis)
                 } else {
                     0.0
                 },
             },
-            limiter_mode: scene.limiter.mode,
-            normal_source: scene.limiter.normal_force,
-            paper_normal_force: scene.limiter.paper_normal_force,
-            static_normal: [loads[0], loads[1]],
-            assumed_mu: scene.limiter.mu,
-            wheels: [wheel(0), wheel(1)],
+            limiter_mode: limiter.mode,
+            normal_forces: NormalForces::new(
+                limiter.normal_force,
+                NormalForceSource::Static,
+                limiter.paper_normal_force,
+                model.load_model(gravity),
+            ),
+            assumed_mu: limiter.mu,
+            wheels: model.wheels.each_ref().map(WheelParams::from),
             dt,
         }
     }
@@ -116,32 +166,21 @@ impl Controller {
         let effort = self
             .velocity_loop
             .update(&self.plant, &velocity, m.v, m.omega, self.dt);
+        let normal_force = self.normal_forces.resolve(m);
         let mut bounds = [[f64::NEG_INFINITY, f64::INFINITY]; 2];
         let mut torque = effort.torque;
-        // Desired wheel accelerations, right then left: v_i = v ± aω (eq. 2).
-        let a = self.plant.half_track;
-        let wheel_accel = [
-            velocity.v_dot + a * velocity.omega_dot,
-            velocity.v_dot - a * velocity.omega_dot,
-        ];
-        for i in 0..2 {
-            // Before the first physics step no contact has been solved: fall back to statics.
-            let contact_known = m.wheels.iter().any(|w| w.in_contact);
-            let normal_force = match self.normal_source {
-                NormalForceSource::Paper => self.paper_normal_force,
-                NormalForceSource::Measured if contact_known => m.wheels[i].normal_force.max(0.0),
-                NormalForceSource::Static | NormalForceSource::Measured => {
-                    self.static_normal[i].max(0.0)
-                }
-            };
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            // Desired wheel acceleration: v_i = v ∓ aω (eq. 2; + for the right wheel at y = −a).
+            let wheel_accel =
+                velocity.v_dot - side.y_sign() * self.plant.half_track * velocity.omega_dot;
             let mu = self.assumed_mu.unwrap_or(m.wheels[i].surface_mu);
             // The wheel can only spin up as fast as the robot can accelerate on the traction
             // there is: each wheel pushes its half of the effective mass with at most μN.
-            let reachable = (mu * normal_force / (self.plant.mass / 2.0)).max(0.0);
+            let reachable = (mu * normal_force[i] / (self.plant.effective_mass / 2.0)).max(0.0);
             let input = WheelLimitInput {
                 mu,
-                normal_force,
-                spin_acceleration: wheel_accel[i].max(-reachable).min(reachable)
+                normal_force: normal_force[i],
+                spin_acceleration: wheel_accel.max(-reachable).min(reachable)
                     / self.wheels[i].radius,
             };
             bounds[i] = limiter::bounds(self.limiter_mode, &self.wheels[i], &input);

@@ -1,15 +1,92 @@
 //! The velocity loop: (v_d, ω_d) and their derivatives → traction force F₁ and yaw moment τ₂,
 //! then the torque split onto the two wheels.
 
+use serde::{Deserialize, Serialize};
+
 use super::backstepping::VelocityCommand;
+use crate::param::{self, ParamError};
+
+/// Which velocity-loop law turns (v_d, ω_d) into (F₁, τ₂) (`controller.velocity_law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityLaw {
+    /// The paper's law (sec. 3.2): computed torque with proportional feedback,
+    /// F₁ = m v̇_d + k_a E_v, τ₂ = I ω̇_d + k_b E_ω (DESIGN.md item 5: no sliding surface).
+    Paper,
+    /// A true sliding-mode law: surface s = E + λ∫E, switching gain with a boundary layer.
+    Smc,
+}
+
+/// Gains of the `paper` law (keys `controller.k_a`, `k_b`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PaperGains {
+    /// Gain on E_v (N per m/s).
+    pub k_a: f64,
+    /// Gain on E_ω (N·m per rad/s).
+    pub k_b: f64,
+}
+
+impl Default for PaperGains {
+    fn default() -> Self {
+        PaperGains {
+            k_a: 50.0,
+            k_b: 1.5,
+        }
+    }
+}
+
+/// Parameters of the `smc` law (keys `controller.smc_lambda`, `smc_gain_v`, `smc_gain_omega`,
+/// `smc_boundary`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SmcGains {
+    /// Surface slope λ (1/s) for both loops.
+    pub smc_lambda: f64,
+    /// Switching gain of the v loop (N): above the bound of the unmodelled force.
+    pub smc_gain_v: f64,
+    /// Switching gain of the ω loop (N·m).
+    pub smc_gain_omega: f64,
+    /// Boundary-layer width φ (in units of the surface: m/s and rad/s), against chattering.
+    pub smc_boundary: f64,
+}
+
+impl Default for SmcGains {
+    fn default() -> Self {
+        SmcGains {
+            smc_lambda: 5.0,
+            smc_gain_v: 5.0,
+            smc_gain_omega: 0.5,
+            smc_boundary: 0.05,
+        }
+    }
+}
+
+impl PaperGains {
+    /// Each gain finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("k_a", self.k_a, "(gain)")?;
+        param::non_negative("k_b", self.k_b, "(gain)")
+    }
+}
+
+impl SmcGains {
+    /// Gains finite and ≥ 0, the boundary layer > 0.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("smc_lambda", self.smc_lambda, "(gain)")?;
+        param::non_negative("smc_gain_v", self.smc_gain_v, "(gain)")?;
+        param::non_negative("smc_gain_omega", self.smc_gain_omega, "(gain)")?;
+        param::positive("smc_boundary", self.smc_boundary, "")
+    }
+}
 
 /// Plant parameters the velocity loop uses, all from the [`crate::robot::RobotModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant {
     /// Translational inertia m + 2 I_w / R² (kg) (eq. 17 corrected, wheel inertia included).
-    pub mass: f64,
+    pub effective_mass: f64,
     /// Yaw inertia about Q, I_Q + 2 I_w a² / R² (kg·m²).
-    pub yaw_inertia: f64,
+    pub effective_yaw_inertia: f64,
     /// Wheel radius R (m).
     pub wheel_radius: f64,
     /// Half track a (m).
@@ -29,34 +106,16 @@ pub fn com_offset_terms(plant: &Plant, v: f64, omega: f64) -> (f64, f64) {
     (-md * omega * omega, md * v * omega)
 }
 
-/// The law of the velocity loop.
+/// The velocity loop of one run: its law, gains and the sliding surfaces' integrals.
 #[derive(Debug, Clone)]
-pub enum VelocityLoop {
-    /// Paper eq. (28)–(29): F₁ = m v̇_d + k_a E_v, τ₂ = I ω̇_d + k_b E_ω. Computed-torque
-    /// control with proportional feedback (no sliding surface; DESIGN.md item 5).
-    Paper {
-        /// N per m/s.
-        k_a: f64,
-        /// N·m per rad/s.
-        k_b: f64,
-    },
-    /// Sliding mode: s = E + λ ∫E; F₁ = m (v̇_d + λ E_v) + K_v sat(s_v/φ), likewise τ₂.
-    /// With K above the bound of the unmodelled force (per unit inertia), s reaches the
-    /// boundary layer |s| ≤ φ in finite time; sat(·) instead of sign(·) avoids chattering.
-    Smc {
-        /// Surface slope λ (1/s).
-        lambda: f64,
-        /// Switching gain of the v loop (N).
-        gain_v: f64,
-        /// Switching gain of the ω loop (N·m).
-        gain_omega: f64,
-        /// Boundary-layer width φ.
-        boundary: f64,
-        /// ∫E_v dt (m).
-        integral_v: f64,
-        /// ∫E_ω dt (rad).
-        integral_omega: f64,
-    },
+pub struct VelocityLoop {
+    law: VelocityLaw,
+    paper: PaperGains,
+    smc: SmcGains,
+    /// ∫E_v dt (m), for `smc`.
+    integral_v: f64,
+    /// ∫E_ω dt (rad), for `smc`.
+    integral_omega: f64,
 }
 
 /// Output of the velocity loop.
@@ -79,6 +138,17 @@ fn sat(x: f64) -> f64 {
 }
 
 impl VelocityLoop {
+    /// The loop of a law with its gains (the other law's gains are kept but unused).
+    pub fn new(law: VelocityLaw, paper: PaperGains, smc: SmcGains) -> Self {
+        VelocityLoop {
+            law,
+            paper,
+            smc,
+            integral_v: 0.0,
+            integral_omega: 0.0,
+        }
+    }
+
     /// One update of the loop with the measured (v, ω), over a control period `dt`.
     pub fn update(
         &mut self,
@@ -91,27 +161,31 @@ impl VelocityLoop {
         let e_v = command.v - measured_v;
         let e_omega = command.omega - measured_omega;
         let (bias_force, bias_moment) = com_offset_terms(plant, measured_v, measured_omega);
-        let (force, moment) = match self {
-            VelocityLoop::Paper { k_a, k_b } => (
-                plant.mass * command.v_dot + *k_a * e_v,
-                plant.yaw_inertia * command.omega_dot + *k_b * e_omega,
+        let (force, moment) = match self.law {
+            // Eq. (28)–(29).
+            VelocityLaw::Paper => (
+                plant.effective_mass * command.v_dot + self.paper.k_a * e_v,
+                plant.effective_yaw_inertia * command.omega_dot + self.paper.k_b * e_omega,
             ),
-            VelocityLoop::Smc {
-                lambda,
-                gain_v,
-                gain_omega,
-                boundary,
-                integral_v,
-                integral_omega,
-            } => {
-                *integral_v += e_v * dt;
-                *integral_omega += e_omega * dt;
-                let s_v = e_v + *lambda * *integral_v;
-                let s_w = e_omega + *lambda * *integral_omega;
+            // s = E + λ ∫E; F₁ = m (v̇_d + λ E_v) + K_v sat(s_v/φ), likewise τ₂. With K above
+            // the bound of the unmodelled force (per unit inertia), s reaches the boundary
+            // layer |s| ≤ φ in finite time; sat(·) instead of sign(·) avoids chattering.
+            VelocityLaw::Smc => {
+                let SmcGains {
+                    smc_lambda: lambda,
+                    smc_gain_v: gain_v,
+                    smc_gain_omega: gain_omega,
+                    smc_boundary: boundary,
+                } = self.smc;
+                self.integral_v += e_v * dt;
+                self.integral_omega += e_omega * dt;
+                let s_v = e_v + lambda * self.integral_v;
+                let s_w = e_omega + lambda * self.integral_omega;
                 (
-                    plant.mass * (command.v_dot + *lambda * e_v) + *gain_v * sat(s_v / *boundary),
-                    plant.yaw_inertia * (command.omega_dot + *lambda * e_omega)
-                        + *gain_omega * sat(s_w / *boundary),
+                    plant.effective_mass * (command.v_dot + lambda * e_v)
+                        + gain_v * sat(s_v / boundary),
+                    plant.effective_yaw_inertia * (command.omega_dot + lambda * e_omega)
+                        + gain_omega * sat(s_w / boundary),
                 )
             }
         };
@@ -146,8 +220,8 @@ mod tests {
     #[test]
     fn torque_split_reproduces_force_and_moment() {
         let p = Plant {
-            mass: 10.0,
-            yaw_inertia: 0.2,
+            effective_mass: 10.0,
+            effective_yaw_inertia: 0.2,
             wheel_radius: 0.0635,
             half_track: 0.1,
             mass_times_com_offset: 0.0,

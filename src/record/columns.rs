@@ -1,7 +1,9 @@
 //! The per-sample quantities, named once: the CSV's columns and the recording's time series
 //! are both made from this table.
 
-use crate::sim::Sample;
+use crate::analytic::AnalyticSample;
+use crate::robot::Side;
+use crate::sample::Sample;
 
 /// How a column reads its value from a sample.
 #[derive(Clone, Copy)]
@@ -339,7 +341,7 @@ fn wheel_specs() -> Vec<Spec> {
 
 fn analytic_specs() -> Vec<Spec> {
     use Accessor::Wheel as W;
-    fn a(s: &Sample) -> crate::analytic::beside::AnalyticSample {
+    fn a(s: &Sample) -> AnalyticSample {
         s.analytic.unwrap_or_default()
     }
     vec![
@@ -411,7 +413,7 @@ fn analytic_specs() -> Vec<Spec> {
             "N",
             None,
             "μ_s N − |λ|; < 0 predicts slip",
-            W(|s, i| a(s).margin[i]),
+            W(|s, i| a(s).no_slip_margin[i]),
         ),
         (
             "paper_limit",
@@ -425,7 +427,7 @@ fn analytic_specs() -> Vec<Spec> {
             "1",
             None,
             "1 if |τ| > eq. (33)–(35) limit",
-            W(|s, i| f64::from(u8::from(s.applied_torque[i].abs() > a(s).paper_limit[i]))),
+            W(|s, i| f64::from(u8::from(a(s).paper_predicts_slip[i]))),
         ),
         (
             "twin_slip_ratio",
@@ -460,7 +462,7 @@ fn analytic_specs() -> Vec<Spec> {
             "1",
             None,
             "1 if the no-slip model needs more than μ_s N",
-            W(|s, i| f64::from(u8::from(a(s).nominal_predicts_slip(i)))),
+            W(|s, i| f64::from(u8::from(a(s).no_slip_predicts_slip[i]))),
         ),
     ]
 }
@@ -494,7 +496,7 @@ pub fn columns_with(analytic: bool) -> Vec<Column> {
 fn expand(specs: Vec<Spec>) -> Vec<Column> {
     let mut out = Vec::new();
     for (name, unit, plot, description, accessor) in specs {
-        for (wheel, side) in crate::robot::Side::BOTH.iter().enumerate() {
+        for (wheel, side) in Side::BOTH.iter().enumerate() {
             out.push(Column {
                 name: format!("{name}_{}", side.name()),
                 unit,

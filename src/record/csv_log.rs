@@ -8,7 +8,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use super::columns::{Column, columns_with};
-use crate::sim::Sample;
+use crate::sample::Sample;
 
 /// Writes samples to a CSV file.
 pub struct CsvRecorder {

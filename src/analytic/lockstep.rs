@@ -1,19 +1,22 @@
 //! The analytic models run in lockstep with the physics, fed the same torques:
 //!
-//! - `twin`: the slip model integrated open loop from the physics' initial state;
-//! - `predict`: the slip model re-synchronised to the measured physics state every step,
-//!   predicting the next step's slip;
+//! - the twin: the slip model integrated open loop from the physics' initial state;
+//! - the slip predictor: the slip model re-synchronised to the measured physics state every
+//!   step, predicting the next step's slip;
 //! - the no-slip predictor: the traction the rolling model needs (its constraint forces,
 //!   eq. 18's λ) against μ_s N, with its margin;
-//! - the paper's criterion, eq. (31)–(35) as printed: slip when |τ| > μ_s N (m_w R² + 2 I_wy)/(m_w R).
+//! - the paper's criterion, eq. (31)–(35) as printed: slip when |τ| > [`paper_limit`].
 
 use nalgebra::{Vector2, Vector5};
 
-use super::slip::{Friction, SlipModel};
-use super::{Params, State};
-use crate::physics::Measurement;
-use crate::robot::RobotModel;
-use crate::surface::SurfaceMap;
+use super::slip::SlipModel;
+use super::{AnalyticParams, Params, State};
+use crate::control::limiter::{WheelParams, paper_limit};
+use crate::measurement::Measurement;
+use crate::normal_force::{NormalForceSource, NormalForces};
+use crate::robot::{LoadModel, RobotModel, WheelModel};
+use crate::slip::SlipCriterion;
+use crate::surface::{Friction, SurfaceMap};
 
 /// What the analytic side says at one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -22,7 +25,9 @@ pub struct AnalyticSample {
     pub twin: State,
     /// Twin slip velocity per wheel (s_x, s_y) (m/s).
     pub twin_slip: [(f64, f64); 2],
-    /// Twin slip ratio per wheel, κ = s_x / max(|R γ̇|, |u_i|, ε).
+    /// Whether the twin's wheels slip ([`SlipCriterion::exceeds`]).
+    pub twin_slipping: [bool; 2],
+    /// Twin slip ratio per wheel, κ.
     pub twin_slip_ratio: [f64; 2],
     /// Predicted slip ratio per wheel.
     pub predicted_slip_ratio: [f64; 2],
@@ -35,34 +40,31 @@ pub struct AnalyticSample {
     pub predicted_slip: [(f64, f64); 2],
     /// Traction per wheel of that prediction (N).
     pub predicted_traction: [(f64, f64); 2],
-    /// Whether that prediction slips (|s| above the threshold).
+    /// Whether the slip predictor predicts slip (|s| above the threshold).
     pub predicted_slipping: [bool; 2],
     /// Traction the no-slip model needs at each wheel now, |λ_i| (N).
     pub required_traction: [f64; 2],
-    /// μ_s N − |λ_i| (N): negative means the no-slip predictor predicts slip.
-    pub margin: [f64; 2],
+    /// No-slip predictor's margin μ_s N − |λ_i| (N): negative predicts slip.
+    pub no_slip_margin: [f64; 2],
+    /// Whether the no-slip predictor predicts slip (margin < 0).
+    pub no_slip_predicts_slip: [bool; 2],
     /// The paper's torque limit, eq. (33)–(35) as printed (N·m).
     pub paper_limit: [f64; 2],
-}
-
-impl AnalyticSample {
-    /// The no-slip predictor's verdict.
-    pub fn nominal_predicts_slip(&self, wheel: usize) -> bool {
-        self.margin[wheel] < 0.0
-    }
+    /// Whether the paper's criterion predicts slip: |applied torque| > the paper's limit.
+    pub paper_predicts_slip: [bool; 2],
 }
 
 /// The analytic side of a run.
 #[derive(Debug, Clone)]
-pub struct Beside {
+pub struct AnalyticModels {
     model: SlipModel,
     surface: SurfaceMap,
+    loads: LoadModel,
+    predictor_normals: NormalForces,
+    slip: SlipCriterion,
+    wheels: [WheelModel; 2],
     twin: Option<State>,
     twin_accel: (f64, f64),
-    measured_normals: bool,
-    threshold: f64,
-    wheel_mass: f64,
-    wheels: [crate::robot::WheelModel; 2],
     pending: Option<(State, [Vector2<f64>; 2])>,
 }
 
@@ -82,39 +84,45 @@ pub fn measured_state(m: &Measurement) -> State {
     }
 }
 
-impl Beside {
-    /// The analytic side for a robot on a surface; `measured_normals` feeds the predictor the
-    /// contact normal forces instead of the model's loads; `threshold` is the slip speed that
-    /// counts as slipping (m/s).
+impl AnalyticModels {
+    /// The analytic side for `robot` on `surface` under gravity g (m/s²): the predictor takes
+    /// its normal loads as `params.normal_force` says (`paper_normal_force` N for "paper");
+    /// slip is what `slip` says.
     pub fn new(
         robot: &RobotModel,
         surface: &SurfaceMap,
         gravity: f64,
-        measured_normals: bool,
-        threshold: f64,
+        params: &AnalyticParams,
+        paper_normal_force: f64,
+        slip: SlipCriterion,
     ) -> Self {
-        Beside {
-            model: SlipModel::new(Params::new(robot, gravity)),
+        let loads = robot.load_model(gravity);
+        AnalyticModels {
+            model: SlipModel::new(Params::new(robot)),
             surface: surface.clone(),
+            loads,
+            // Before the first contact, statics plus the centripetal load transfer u·r.
+            predictor_normals: NormalForces::new(
+                params.normal_force,
+                NormalForceSource::Model,
+                paper_normal_force,
+                loads,
+            ),
+            slip,
+            wheels: robot.wheels.clone(),
             twin: None,
             twin_accel: (0.0, 0.0),
-            measured_normals,
-            threshold,
-            wheel_mass: (robot.wheels[0].mass + robot.wheels[1].mass) / 2.0,
-            wheels: robot.wheels.clone(),
             pending: None,
         }
     }
 
+    /// The friction under each wheel of a planar state.
     fn friction(&self, s: &State) -> [Friction; 2] {
-        let a = self.model.params().half_track;
+        let p = self.model.params();
         let (sn, cs) = s.theta.sin_cos();
-        [-a, a].map(|y| {
-            let (mu_s, mu_k) = self.surface.friction_at(s.x - sn * y, s.y + cs * y);
-            Friction {
-                mu_static: mu_s,
-                mu_kinetic: mu_k,
-            }
+        [0, 1].map(|i| {
+            let y = p.wheel_y(i);
+            self.surface.friction_at(s.x - sn * y, s.y + cs * y)
         })
     }
 
@@ -123,72 +131,64 @@ impl Beside {
     /// the motors' torque–speed limits at its own wheel speeds, as the physics does at its.
     pub fn step(&mut self, m: &Measurement, command: [f64; 2], dt: f64) -> AnalyticSample {
         let p = *self.model.params();
+        let slip = self.slip;
         let measured = measured_state(m);
         let twin = *self.twin.get_or_insert(measured);
         let motor =
             |s: &State| [0, 1].map(|i| self.wheels[i].motor_torque(command[i], s.velocity[3 + i]));
         let torque = motor(&twin);
         let applied = motor(&measured);
-        let loads = p.normal_loads(self.twin_accel.0, self.twin_accel.1);
+        let loads = self.loads.at(self.twin_accel.0, self.twin_accel.1);
         let twin_normal = [loads[0], loads[1]];
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);
 
-        // Before the first physics step no contact has been solved: no normal force to measure.
-        let contact_known = m.wheels.iter().any(|w| w.in_contact);
-        let normal = if self.measured_normals && contact_known {
-            [
-                m.wheels[0].normal_force.max(0.0),
-                m.wheels[1].normal_force.max(0.0),
-            ]
-        } else {
-            // Statics plus the centripetal load transfer u·r.
-            let l = p.normal_loads(0.0, m.v * m.omega);
-            [l[0], l[1]]
-        };
+        let normal = self.predictor_normals.resolve(m);
         let friction = self.friction(&measured);
-        let keep = [0, 1].map(|i| {
-            let (sx, sy) = measured.slip(&p, i);
-            sx.hypot(sy) < self.threshold
-        });
+        // Residual contact velocities below the slip threshold are kept, not zeroed
+        // (`SlipModel::step_keeping`).
+        let keep = [0, 1].map(|i| !slip.exceeds(measured.slip(&p, i)));
         let predict_step = self
             .model
             .step_keeping(&measured, applied, normal, friction, dt, keep);
         let required = predict_step.stick_traction.map(|f| f.norm());
-        let margin = [0, 1].map(|i| friction[i].mu_static * normal[i] - required[i]);
-        let (m_w, r) = (self.wheel_mass, p.wheel_radius);
+        let no_slip_margin = [0, 1].map(|i| friction[i].mu_static * normal[i] - required[i]);
         let paper_limit = [0, 1].map(|i| {
-            friction[i].mu_static * normal[i] * (m_w * r * r + 2.0 * p.wheel_inertia) / (m_w * r)
+            paper_limit(
+                &WheelParams::from(&self.wheels[i]),
+                friction[i].mu_static,
+                normal[i],
+            )
         });
 
-        let (predicted_slip, predicted_traction) = match self.pending {
+        let (predicted_slip, predicted_traction, predicted_slip_ratio) = match self.pending {
             Some((state, traction)) => (
                 [state.slip(&p, 0), state.slip(&p, 1)],
                 traction.map(|t| (t.x, t.y)),
+                [0, 1].map(|i| state.slip_ratio(&p, i, &slip)),
             ),
-            None => ([(0.0, 0.0); 2], [(0.0, 0.0); 2]),
-        };
-        let predicted_slipping = predicted_slip.map(|(x, y)| x.hypot(y) > self.threshold);
-        let predicted_slip_ratio = match self.pending {
-            Some((state, _)) => [state.slip_ratio(&p, 0), state.slip_ratio(&p, 1)],
-            None => [0.0; 2],
+            None => ([(0.0, 0.0); 2], [(0.0, 0.0); 2], [0.0; 2]),
         };
         self.pending = Some((predict_step.state, predict_step.traction));
 
+        let twin_slip = [twin.slip(&p, 0), twin.slip(&p, 1)];
         let sample = AnalyticSample {
             twin,
-            twin_slip: [twin.slip(&p, 0), twin.slip(&p, 1)],
-            twin_slip_ratio: [twin.slip_ratio(&p, 0), twin.slip_ratio(&p, 1)],
+            twin_slip,
+            twin_slipping: twin_slip.map(|s| slip.exceeds(s)),
+            twin_slip_ratio: [0, 1].map(|i| twin.slip_ratio(&p, i, &slip)),
             predicted_slip_ratio,
             twin_traction: twin_step.traction.map(|t| (t.x, t.y)),
             twin_normal,
             predicted_slip,
             predicted_traction,
-            predicted_slipping,
+            predicted_slipping: predicted_slip.map(|s| slip.exceeds(s)),
             required_traction: required,
-            margin,
+            no_slip_margin,
+            no_slip_predicts_slip: no_slip_margin.map(|margin| margin < 0.0),
             paper_limit,
+            paper_predicts_slip: [0, 1].map(|i| applied[i].abs() > paper_limit[i]),
         };
         // COM acceleration of the twin in its body frame, for the next step's load transfer.
         let (v0, v1) = (twin.velocity, twin_step.state.velocity);

@@ -1,15 +1,14 @@
 //! The run's summary (`<scene>.summary.json`): status, figures of merit with their
-//! definitions, and the scene as resolved (all defaults filled in).
+//! definitions, the robot as loaded, and the scene as resolved (all defaults filled in).
 
 use std::path::Path;
 
-use anyhow::Context;
 use serde::Serialize;
 
 use crate::metrics::Metrics;
 use crate::robot::RobotModel;
+use crate::sample::Status;
 use crate::scene::Scene;
-use crate::sim::Status;
 
 /// What the robot model resolved to, for the record.
 #[derive(Debug, Clone, Serialize)]
@@ -95,10 +94,7 @@ impl Summary {
             steps,
             definitions: Definitions {
                 rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)",
-                slipping: format!(
-                    "a wheel slips while in contact with |slip velocity| = sqrt(s_x^2 + s_y^2) > {} m/s",
-                    scene.physics.slip_threshold
-                ),
+                slipping: scene.physics.slip_criterion().describe(),
                 energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt",
             },
             metrics,
@@ -109,10 +105,7 @@ impl Summary {
 
     /// Writes the summary as pretty JSON, atomically (a partial file never stands).
     pub fn write(&self, path: &Path) -> anyhow::Result<()> {
-        let tmp = path.with_extension("json.partial");
-        let text = serde_json::to_string_pretty(self)?;
-        std::fs::write(&tmp, text).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        crate::output::write_atomically(path, serde_json::to_string_pretty(self)?)?;
         Ok(())
     }
 }

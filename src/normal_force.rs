@@ -1,0 +1,81 @@
+//! The normal force N each wheel is assumed to carry, for whoever needs one without measuring
+//! it (the torque limiter, the analytic predictor): one rule that resolves N from the latest
+//! measurement and the robot's loads.
+
+use serde::{Deserialize, Serialize};
+
+use crate::measurement::Measurement;
+use crate::robot::LoadModel;
+
+/// Where N comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalForceSource {
+    /// The paper's constant (Table 1: N_r = 98.1 N, in fact the whole robot's weight;
+    /// DESIGN.md item 7).
+    Paper,
+    /// The statics of the URDF (≈ 40 N per wheel for robots/twmr.urdf).
+    Static,
+    /// The contact normal force measured at the latest physics step (statics before the first
+    /// contact is solved).
+    Measured,
+    /// Statics plus the load transfer of the measured centripetal acceleration u·ω.
+    Model,
+}
+
+impl NormalForceSource {
+    /// Its name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalForceSource::Paper => "paper",
+            NormalForceSource::Static => "static",
+            NormalForceSource::Measured => "measured",
+            NormalForceSource::Model => "model",
+        }
+    }
+}
+
+/// Resolves N per wheel `[right, left]` from a measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalForces {
+    source: NormalForceSource,
+    before_contact: NormalForceSource,
+    paper_value: f64,
+    loads: LoadModel,
+}
+
+impl NormalForces {
+    /// N from `source`; `paper_value` (N) is the constant of [`NormalForceSource::Paper`];
+    /// `before_contact` stands in for `measured` before the first contact is solved.
+    pub fn new(
+        source: NormalForceSource,
+        before_contact: NormalForceSource,
+        paper_value: f64,
+        loads: LoadModel,
+    ) -> Self {
+        NormalForces {
+            source,
+            before_contact,
+            paper_value,
+            loads,
+        }
+    }
+
+    /// N `[right, left]` (N, ≥ 0) at the instant of `m`.
+    pub fn resolve(&self, m: &Measurement) -> [f64; 2] {
+        let source = match self.source {
+            NormalForceSource::Measured if !m.contact_known() => self.before_contact,
+            s => s,
+        };
+        let statics = self.loads.static_loads;
+        match source {
+            NormalForceSource::Paper => [self.paper_value; 2],
+            NormalForceSource::Measured => [0, 1].map(|i| m.wheels[i].normal_force.max(0.0)),
+            NormalForceSource::Model => {
+                let l = self.loads.at(0.0, m.v * m.omega);
+                [l[0], l[1]]
+            }
+            NormalForceSource::Static => [statics[0].max(0.0), statics[1].max(0.0)],
+        }
+    }
+}

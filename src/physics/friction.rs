@@ -1,0 +1,57 @@
+//! The friction map as a Rapier contact hook: per-contact μ from the [`SurfaceMap`], static or
+//! kinetic by the contact's slip.
+
+use rapier3d::prelude::*;
+
+use crate::surface::SurfaceMap;
+
+/// Tangential contact speed below which a contact counts as sticking and gets μ_s; above,
+/// μ_k (m/s). Drake's stiction tolerance.
+pub const STICTION_SPEED: f64 = 1e-3;
+
+/// Each ground contact manifold gets the μ of the map at its contact point, times the robot
+/// collider's own factor (its `friction`): μ_s while the contact sticks (tangential speed below
+/// [`STICTION_SPEED`] at the start of the step), μ_k while it slides.
+pub(super) struct SurfaceFriction {
+    pub(super) ground: ColliderHandle,
+    pub(super) surface: SurfaceMap,
+}
+
+impl PhysicsHooks for SurfaceFriction {
+    fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
+        let (other, other_body) = if context.collider1 == self.ground {
+            (context.collider2, context.rigid_body2)
+        } else if context.collider2 == self.ground {
+            (context.collider1, context.rigid_body1)
+        } else {
+            return;
+        };
+        let factor = context.colliders.get(other).map_or(1.0, |c| c.friction());
+        let body_velocity = other_body.and_then(|h| context.bodies.get(h));
+        let Some(manifold) = context.rigid_mut() else {
+            return;
+        };
+        let n = manifold.solver_contacts.len();
+        if n == 0 {
+            return;
+        }
+        // Inside the hook the anchors are world-space points.
+        let centre = manifold
+            .solver_contacts
+            .iter()
+            .fold(Vec3::ZERO, |acc, c| acc + (c.anchor1 + c.anchor2) * 0.5)
+            / n as f32;
+        let friction = self.surface.friction_at(centre.x as f64, centre.y as f64);
+        let sliding = body_velocity.is_some_and(|b| {
+            let v = b.velocity_at_point(centre);
+            let normal = *manifold.normal;
+            (v - normal * v.dot(normal)).length() as f64 > STICTION_SPEED
+        });
+        let mu = if sliding {
+            friction.mu_kinetic
+        } else {
+            friction.mu_static
+        };
+        *manifold.friction = mu as f32 * factor;
+    }
+}

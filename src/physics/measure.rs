@@ -1,0 +1,129 @@
+//! What the physics measures: pose and velocity of Q, wheel spin, contact forces and slip,
+//! read from the Rapier state after a step.
+
+use rapier3d::prelude::*;
+
+use super::convert::from_vec3;
+use super::world::{GROUND_TOP, World};
+use crate::measurement::{Measurement, WheelMeasurement};
+
+impl World {
+    /// Sum of contact forces on a collider from every collider it touches (for the wheels and
+    /// the caster: the ground; contacts within the robot are off), world frame, and whether
+    /// any contact is active.
+    pub fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
+        let inv_dt = 1.0 / self.physics.integration_parameters.dt;
+        let mut force = Vec3::ZERO;
+        let mut touching = false;
+        for pair in self.physics.narrow_phase.contact_pairs_with(collider) {
+            let Some(rigid) = pair.rigid() else { continue };
+            // The contact force on collider 1 is −n·λ_n + friction; flip it for collider 2.
+            let sign = if pair.collider1 == collider {
+                1.0
+            } else {
+                -1.0
+            };
+            for manifold in rigid.solver_manifolds() {
+                let n = manifold.data.normal;
+                for point in &manifold.points {
+                    let d = &point.data;
+                    if d.impulse > 0.0 {
+                        touching = true;
+                    }
+                    // NOTE: `tangent_impulse` is the step's total (all substeps) in a tangent
+                    // basis the API does not expose; `warmstart_tangent_world` is the last
+                    // substep's friction impulse in world frame. Scale the latter to the
+                    // former's magnitude: exact while the friction direction holds within a
+                    // step.
+                    let last = d.warmstart_tangent_impulse.norm();
+                    let friction = if last > 0.0 {
+                        d.warmstart_tangent_world * (d.tangent_impulse.norm() / last)
+                    } else {
+                        Vec3::ZERO
+                    };
+                    force += (n * (-d.impulse) + friction) * (sign * inv_dt);
+                }
+            }
+        }
+        (force, touching)
+    }
+
+    /// Measures the robot: pose and velocity of Q, wheel spin, contact forces and slip.
+    pub fn measure(&self) -> Measurement {
+        let bodies = &self.physics.bodies;
+        let chassis = &bodies[self.chassis];
+        let rot = *chassis.rotation();
+        let q = chassis.position().transform_point(self.q_in_chassis);
+        let forward = rot * self.forward_in_chassis;
+        let up = rot * Vec3::Z;
+        // Heading: the forward axis projected on the ground plane.
+        let heading = Vec3::new(forward.x, forward.y, 0.0).normalize_or(Vec3::X);
+        let axle = Vec3::Z.cross(heading);
+        let v_q = chassis.velocity_at_point(q);
+        let chassis_angvel = chassis.angvel();
+
+        let mut wheels = [WheelMeasurement::default(); 2];
+        for (i, w) in self.wheels.iter().enumerate() {
+            let body = &bodies[w.body];
+            let centre = body.translation();
+            let axis = body.rotation() * w.drive_axis_in_body;
+            let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
+            // Flat ground (top face at z = 0): the contact point lies below the wheel centre.
+            // NOTE: contacts are soft, so a loaded wheel sinks δ ≈ 0.3 mm into the ground; the
+            // solver holds the midpoint of the two surfaces' points still, δ/2 below the
+            // surface. Measuring slip at the wheel's deepest point (or at the surface) instead
+            // reads a false κ ≈ ±0.2 % in pure rolling.
+            let bottom = centre.z - w.radius as f32;
+            let contact_z = if bottom < GROUND_TOP {
+                (bottom + GROUND_TOP) / 2.0
+            } else {
+                bottom
+            };
+            let contact = Vec3::new(centre.x, centre.y, contact_z);
+            let v_c = body.velocity_at_point(contact);
+            let slip_long = -(v_c.dot(heading)) as f64;
+            let slip_lat = v_c.dot(axle) as f64;
+            let ground_speed = body.linvel().dot(heading) as f64;
+            let (force, touching) = self.ground_contact_force(w.collider);
+            wheels[i] = WheelMeasurement {
+                spin_rate: spin,
+                ground_speed,
+                normal_force: force.z as f64,
+                friction_long: force.dot(heading) as f64,
+                friction_lat: force.dot(axle) as f64,
+                slip_long,
+                slip_lat,
+                // κ from the contact-point slip s_x, which equals R·γ̇ − u_i for a rigid wheel
+                // and stays consistent with s_x when the soft contact shortens the radius.
+                slip_ratio: self
+                    .slip
+                    .slip_ratio(slip_long, w.radius * spin, ground_speed),
+                in_contact: touching,
+                contact_point: from_vec3(contact),
+                contact_force: from_vec3(force),
+                surface_mu: self
+                    .friction_map
+                    .surface
+                    .mu_at(contact.x as f64, contact.y as f64),
+            };
+        }
+        let caster_normal_force = self
+            .caster_colliders
+            .iter()
+            .map(|c| self.ground_contact_force(*c).0.z as f64)
+            .sum();
+        Measurement {
+            t: self.time(),
+            x: q.x as f64,
+            y: q.y as f64,
+            z: q.z as f64,
+            theta: (heading.y as f64).atan2(heading.x as f64),
+            tilt: (up.z.clamp(-1.0, 1.0) as f64).acos(),
+            v: v_q.dot(heading) as f64,
+            lateral: v_q.dot(axle) as f64,
+            omega: chassis_angvel.z as f64,
+            wheels,
+            caster_normal_force,
+        }
+    }
+}

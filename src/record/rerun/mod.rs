@@ -1,0 +1,287 @@
+//! The Rerun recording of a run: static scene (ground coloured by μ, reference path, robot
+//! geometry), body transforms, the travelled path, contact-force arrows and time series.
+//!
+//! Samples are buffered and sent as columns (`send_columns`) every [`FLUSH_EVERY`] samples:
+//! per-sample `log` calls would cost more than the physics.
+
+mod sinks;
+mod static_scene;
+
+pub use sinks::RerunSinks;
+pub use static_scene::{PLOTS, mu_color};
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rerun::{Color, RecordingStream, TimeColumn};
+
+use super::RecordParams;
+use super::columns::{Column, columns_with};
+use crate::robot::{CHASSIS, RobotModel, Side};
+use crate::sample::Sample;
+use crate::surface::SurfaceMap;
+use crate::trajectory::Trajectory;
+use static_scene::{p3, quat};
+
+/// Timeline of the recording: simulated time.
+pub const TIMELINE: &str = "sim_time";
+/// Most points kept in the travelled path.
+const PATH_POINTS: usize = 1500;
+
+/// Samples buffered before they are sent.
+pub const FLUSH_EVERY: usize = 500;
+
+/// What a recording shows of its run, beside the robot and the ground.
+#[derive(Debug, Clone)]
+pub struct RecordingSetup {
+    /// The recording's name (the scene's).
+    pub name: String,
+    /// The reference trajectory, drawn over `duration` (s).
+    pub trajectory: Trajectory,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Where Q starts (m), so that the drawn ground covers it.
+    pub start: [f64; 2],
+    /// The analytic models run: record their columns and the twin's ghost.
+    pub analytic: bool,
+    /// The torque limiter is on: plot its bounds (±∞ otherwise).
+    pub torque_limits: bool,
+    /// Rate and arrow scale.
+    pub params: RecordParams,
+}
+
+/// The twin's pose, buffered for the ghost.
+struct Ghost {
+    q_in_chassis: Vector3<f64>,
+    q_height: f64,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<rerun::Quaternion>,
+}
+
+/// Buffered Rerun logging of one run.
+pub struct RerunRecorder {
+    ghost: Option<Ghost>,
+    stream: RecordingStream,
+    columns: Vec<Column>,
+    plotted: Vec<usize>,
+    body_entities: Vec<String>,
+    times: Vec<f64>,
+    values: Vec<Vec<f64>>,
+    translations: Vec<Vec<[f32; 3]>>,
+    rotations: Vec<Vec<rerun::Quaternion>>,
+    arrow_origins: [Vec<[f32; 3]>; 2],
+    arrow_vectors: [Vec<[f32; 3]>; 2],
+    path: Vec<[f32; 3]>,
+    path_every: usize,
+    path_log_every: usize,
+    samples_seen: usize,
+    arrow_scale: f64,
+    arrow_offset: f64,
+    last_path_time: f64,
+}
+
+impl RerunRecorder {
+    /// Opens the sinks and logs the static scene.
+    pub fn new(
+        sinks: &RerunSinks,
+        setup: &RecordingSetup,
+        model: &RobotModel,
+        surface: &SurfaceMap,
+    ) -> anyhow::Result<Self> {
+        let stream = sinks.open(
+            &setup.name,
+            static_scene::blueprint(&model.bodies[CHASSIS].name),
+        )?;
+        stream.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
+        let reference = setup.trajectory.polyline(setup.duration, n_path);
+        static_scene::log_reference(&stream, &reference)?;
+        static_scene::log_ground(&stream, surface, &reference, setup.start)?;
+        let body_entities = static_scene::log_robot(&stream, model)?;
+        let ghost = if setup.analytic {
+            static_scene::log_ghost(&stream, model)?;
+            Some(Ghost {
+                q_in_chassis: model.q_in_chassis,
+                q_height: model.q_height(),
+                translations: Vec::new(),
+                rotations: Vec::new(),
+            })
+        } else {
+            None
+        };
+        static_scene::log_spokes(&stream, model, &body_entities)?;
+
+        let columns = columns_with(setup.analytic);
+        let plotted: Vec<usize> = columns
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.plot.is_some())
+            // Limits are ±∞ with the limiter off: nothing to draw.
+            .filter(|(_, c)| setup.torque_limits || !c.name.starts_with("torque_limit"))
+            .map(|(i, _)| i)
+            .collect();
+        for &i in &plotted {
+            let c = &columns[i];
+            stream.log_static(
+                format!("plots/{}/{}", c.plot.expect("filtered"), c.name),
+                &rerun::SeriesLines::new().with_names([c.name.as_str()]),
+            )?;
+        }
+        for side in Side::BOTH {
+            stream.log_static(
+                format!("world/contact_force/{}", side.name()),
+                // Style only: static components shadow timed ones, so no vectors here.
+                &rerun::Arrows3D::update_fields()
+                    .with_radii([0.008])
+                    .with_colors([Color::from_rgb(255, 190, 0)]),
+            )?;
+        }
+        let bodies = model.bodies.len();
+        let record_dt = 1.0 / setup.params.rate;
+        Ok(RerunRecorder {
+            ghost,
+            stream,
+            values: vec![Vec::new(); plotted.len()],
+            plotted,
+            columns,
+            body_entities,
+            times: Vec::new(),
+            translations: vec![Vec::new(); bodies],
+            rotations: vec![Vec::new(); bodies],
+            arrow_origins: [Vec::new(), Vec::new()],
+            arrow_vectors: [Vec::new(), Vec::new()],
+            path: Vec::new(),
+            path_every: ((0.1 / record_dt).round() as usize).max(1),
+            path_log_every: ((1.0 / record_dt).round() as usize).max(1),
+            samples_seen: 0,
+            arrow_scale: setup.params.force_arrow_scale,
+            arrow_offset: model.wheels.iter().map(|w| w.width).fold(0.0, f64::max) / 2.0 + 0.02,
+            last_path_time: f64::NEG_INFINITY,
+        })
+    }
+
+    /// Buffers one sample (with the bodies' world poses it carries); sends when the buffer is
+    /// full.
+    pub fn push(&mut self, sample: &Sample) -> anyhow::Result<()> {
+        let body_poses = &sample.body_poses;
+        self.times.push(sample.t);
+        for (slot, &i) in self.values.iter_mut().zip(&self.plotted) {
+            slot.push(self.columns[i].value(sample));
+        }
+        for (b, pose) in body_poses.iter().enumerate() {
+            self.translations[b].push(p3(&pose.translation.vector));
+            self.rotations[b].push(quat(&pose.rotation));
+        }
+        // Arrows start beside each wheel (outboard of its contact point), or the solid wheel
+        // would hide them.
+        let axle = body_poses
+            .first()
+            .map_or(Vector3::y(), |p| p.rotation * Vector3::y());
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            let w = &sample.measurement.wheels[i];
+            let outward = side.y_sign() * self.arrow_offset;
+            self.arrow_origins[i].push(p3(&(w.contact_point + axle * outward)));
+            self.arrow_vectors[i].push(p3(&(w.contact_force * self.arrow_scale)));
+        }
+        if let Some(g) = self.ghost.as_mut() {
+            let twin = sample.analytic.map(|a| a.twin).unwrap_or_default();
+            let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), twin.theta);
+            let q = Vector3::new(twin.x, twin.y, g.q_height);
+            g.translations.push(p3(&(q - yaw * g.q_in_chassis)));
+            g.rotations.push(quat(&yaw));
+        }
+        if self.samples_seen.is_multiple_of(self.path_every) {
+            let m = &sample.measurement;
+            self.path.push([m.x as f32, m.y as f32, 0.005]);
+            // The whole path is logged again every second: keep it at most PATH_POINTS long
+            // (halving its resolution when full) so a long run's recording grows linearly.
+            if self.path.len() > PATH_POINTS {
+                self.path = self.path.iter().step_by(2).copied().collect();
+                self.path_every *= 2;
+            }
+        }
+        if self.samples_seen.is_multiple_of(self.path_log_every) {
+            self.log_path(sample.t)?;
+        }
+        self.samples_seen += 1;
+        if self.times.len() >= FLUSH_EVERY {
+            self.send()?;
+        }
+        Ok(())
+    }
+
+    /// Sends everything buffered.
+    pub fn send(&mut self) -> anyhow::Result<()> {
+        if self.times.is_empty() {
+            return Ok(());
+        }
+        let time = TimeColumn::new_duration_secs(TIMELINE, self.times.iter().copied());
+        for (slot, &i) in self.values.iter_mut().zip(&self.plotted) {
+            let c = &self.columns[i];
+            self.stream.send_columns(
+                format!("plots/{}/{}", c.plot.expect("plotted"), c.name),
+                [time.clone()],
+                rerun::Scalars::new(slot.drain(..)).columns_of_unit_batches()?,
+            )?;
+        }
+        for (b, entity) in self.body_entities.iter().enumerate() {
+            self.stream.send_columns(
+                entity.as_str(),
+                [time.clone()],
+                rerun::Transform3D::update_fields()
+                    .with_many_translation(self.translations[b].drain(..))
+                    .with_many_quaternion(self.rotations[b].drain(..))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        for (i, side) in Side::BOTH.into_iter().enumerate() {
+            self.stream.send_columns(
+                format!("world/contact_force/{}", side.name()),
+                [time.clone()],
+                rerun::Arrows3D::update_fields()
+                    .with_origins(self.arrow_origins[i].drain(..))
+                    .with_vectors(self.arrow_vectors[i].drain(..))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        if let Some(g) = self.ghost.as_mut() {
+            self.stream.send_columns(
+                "world/twin",
+                [time.clone()],
+                rerun::Transform3D::update_fields()
+                    .with_many_translation(g.translations.drain(..))
+                    .with_many_quaternion(g.rotations.drain(..))
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        let t_last = *self.times.last().expect("non-empty");
+        if t_last > self.last_path_time {
+            self.log_path(t_last)?;
+        }
+        self.times.clear();
+        Ok(())
+    }
+
+    /// The travelled path so far (one point per 0.1 s), at time `t`.
+    fn log_path(&mut self, t: f64) -> anyhow::Result<()> {
+        self.stream.set_duration_secs(TIMELINE, t);
+        self.stream.log(
+            "world/path",
+            &rerun::LineStrips3D::new([self.path.clone()])
+                .with_radii([0.015])
+                .with_colors([Color::from_rgb(40, 170, 60)]),
+        )?;
+        self.last_path_time = t;
+        Ok(())
+    }
+
+    /// Sends what is buffered and flushes the sinks; the file's footer is written on drop.
+    /// Returns a warning for the user when the sinks did not flush in time.
+    pub fn finish(mut self) -> anyhow::Result<Option<String>> {
+        self.send()?;
+        // A viewer that never answers must not hang the run: the file sink is flushed on drop.
+        Ok(self
+            .stream
+            .flush_with_timeout(std::time::Duration::from_secs(10))
+            .err()
+            .map(|e| format!("Rerun recording not fully flushed: {e}")))
+    }
+}

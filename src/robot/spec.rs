@@ -1,0 +1,59 @@
+//! The scene's `[robot]` table: which URDF, which of its joints and links play which role, and
+//! how its wheels and caster touch the ground.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::param::{self, ParamError};
+
+/// Which URDF, and which of its joints and links play which role.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSpec {
+    /// URDF path, relative to the scene file (resolved to absolute on load).
+    pub urdf: PathBuf,
+    /// The joint driving the right wheel (y = −a).
+    pub wheel_right_joint: String,
+    /// The joint driving the left wheel (y = +a).
+    pub wheel_left_joint: String,
+    /// The passive caster's link.
+    pub caster_link: String,
+    /// Collision shape of the wheels in the physics.
+    pub wheel_shape: WheelShape,
+    /// Caster friction: the caster–ground pair's μ is this factor times the surface μ. 0 by
+    /// default: an ideal swivel caster resists no motion.
+    pub caster_friction: f64,
+}
+
+impl Default for RobotSpec {
+    fn default() -> Self {
+        RobotSpec {
+            urdf: PathBuf::from("../robots/twmr.urdf"),
+            wheel_right_joint: "wheel_right_joint".into(),
+            wheel_left_joint: "wheel_left_joint".into(),
+            caster_link: "caster_link".into(),
+            wheel_shape: WheelShape::Ball,
+            caster_friction: 0.0,
+        }
+    }
+}
+
+impl RobotSpec {
+    /// Checks the values; keys relative to `[robot]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        param::non_negative("caster_friction", self.caster_friction, "(factor)")
+    }
+}
+
+/// Collision shape used for the wheels in Rapier.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WheelShape {
+    /// A ball of the wheel radius: one contact point directly under the axle, rolls cleanly
+    /// (Rapier's own vehicle example does this). The default.
+    Ball,
+    /// The URDF cylinder: touches flat ground along a segment (two contact points), which adds
+    /// scrub torque when turning (measured: the robot creeps at zero torque, 0.23 m/s after 5 s).
+    Cylinder,
+}

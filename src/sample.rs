@@ -1,0 +1,76 @@
+//! One step of a run as everyone downstream of the loop sees it: the [`Sample`] that
+//! [`crate::sim::Simulation::step`] yields and the runner hands to every observer (metrics, the
+//! slip comparison, the CSV, the recording), and the [`Status`] a run ends with.
+
+use nalgebra::Isometry3;
+use serde::Serialize;
+
+use crate::analytic::AnalyticSample;
+use crate::control::Command;
+use crate::measurement::Measurement;
+use crate::trajectory::Reference;
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "status", content = "reason")]
+pub enum Status {
+    /// Ran for the whole duration.
+    Completed,
+    /// The chassis tilted past the limit, or a wheel lost the ground for too long.
+    TippedOver(String),
+    /// The state became non-finite or left the ground.
+    Diverged(String),
+    /// Stopped by the user (Ctrl-C).
+    Interrupted,
+}
+
+impl Status {
+    /// Short name: `completed`, `tipped_over`, `diverged`, `interrupted`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::Completed => "completed",
+            Status::TippedOver(_) => "tipped_over",
+            Status::Diverged(_) => "diverged",
+            Status::Interrupted => "interrupted",
+        }
+    }
+}
+
+/// World poses of the robot's rigid bodies, in [`crate::robot::RobotModel::bodies`] order
+/// (each body's frame, not its COM).
+pub type BodyPoses = Vec<Isometry3<f64>>;
+
+/// Everything known at one physics step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Step index.
+    pub step: usize,
+    /// Simulated time (s).
+    pub t: f64,
+    /// The reference at t.
+    pub reference: Reference,
+    /// The physics' measurement at t.
+    pub measurement: Measurement,
+    /// The latest controller update (held between updates).
+    pub command: Command,
+    /// Torque the motors apply `[right, left]` (N·m), after their torque–speed limits.
+    pub applied_torque: [f64; 2],
+    /// Whether each wheel slips ([`crate::slip::SlipCriterion::is_slipping`]).
+    pub slipping: [bool; 2],
+    /// The analytic models' view of the same instant, when they run.
+    pub analytic: Option<AnalyticSample>,
+    /// The bodies' world poses, for drawing.
+    pub body_poses: BodyPoses,
+    /// Whether this is the run's last sample.
+    pub last: bool,
+}
+
+impl Sample {
+    /// World-frame position error of Q (m): (x_r − x, y_r − y).
+    pub fn position_error(&self) -> (f64, f64) {
+        (
+            self.reference.x - self.measurement.x,
+            self.reference.y - self.measurement.y,
+        )
+    }
+}
