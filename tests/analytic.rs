@@ -1,17 +1,23 @@
 //! The analytic slip model beside the contact physics, fed the same torques.
 
-use std::path::Path;
+mod common;
 
-use twmr_sim::analytic::beside::Beside;
-use twmr_sim::physics::World;
+use common::setup;
+use twmr_sim::analytic::AnalyticModels;
 use twmr_sim::robot::RobotModel;
 use twmr_sim::scene::Scene;
+use twmr_sim::surface::SurfaceMap;
 
-fn setup(overrides: &[&str]) -> (Scene, RobotModel) {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    let scene = Scene::load(Path::new("scenes/circle.toml"), &o).unwrap();
-    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).unwrap();
-    (scene, model)
+/// The analytic models of a scene, the predictor fed the measured normal forces.
+fn analytic_models(scene: &Scene, model: &RobotModel) -> AnalyticModels {
+    AnalyticModels::new(
+        model,
+        &SurfaceMap::new(&scene.ground),
+        scene.physics.gravity,
+        &scene.analytic,
+        scene.limiter.paper_normal_force,
+        scene.physics.slip_criterion(),
+    )
 }
 
 #[test]
@@ -19,11 +25,11 @@ fn twin_follows_the_physics_when_no_wheel_slips() {
     // μ = 0.7, torques well under μNR = 1.78 N·m, driving backward (the directionally stable
     // way for this robot) with a slowly varying turn.
     let (scene, model) = setup(&["ground.mu=0.7"]);
-    let mut world = World::new(&model, &scene);
+    let mut world = common::world(&scene, &model);
     for _ in 0..300 {
         world.step([0.0, 0.0]);
     }
-    let mut beside = Beside::new(&model, world.surface(), scene.physics.gravity, true, 0.01);
+    let mut beside = analytic_models(&scene, &model);
     let dt = world.dt();
     let start = world.measure();
     let mut max_slip: f64 = 0.0;
@@ -61,18 +67,12 @@ fn twin_follows_the_physics_when_no_wheel_slips() {
 fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
     // μ = 0.2: μNR ≈ 0.51 N·m per wheel; a step to 1.5 N·m at t = 0.5 s (driving backward).
     let (scene, model) = setup(&["ground.mu=0.2"]);
-    let mut world = World::new(&model, &scene);
+    let mut world = common::world(&scene, &model);
     for _ in 0..300 {
         world.step([0.0, 0.0]);
     }
-    let threshold = scene.physics.slip_threshold;
-    let mut beside = Beside::new(
-        &model,
-        world.surface(),
-        scene.physics.gravity,
-        true,
-        threshold,
-    );
+    let slip = scene.physics.slip_criterion();
+    let mut beside = analytic_models(&scene, &model);
     let dt = world.dt();
     let (mut onset_physics, mut onset_model) = (None, None);
     let mut steady = Vec::new();
@@ -82,8 +82,9 @@ fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
         let torque = world.motor_torque([tau, tau]);
         let m = world.measure();
         let a = beside.step(&m, [tau, tau], dt);
-        let physics_slips = m.wheels[0].in_contact && m.wheels[0].slip_speed() > threshold;
-        let model_slips = a.twin_slip[0].0.hypot(a.twin_slip[0].1) > threshold;
+        let w = &m.wheels[0];
+        let physics_slips = slip.is_slipping(w.in_contact, (w.slip_long, w.slip_lat));
+        let model_slips = a.twin_slipping[0];
         if physics_slips && onset_physics.is_none() {
             onset_physics = Some(t);
         }
@@ -114,22 +115,13 @@ fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
 }
 
 fn compare(scene_file: &str) -> twmr_sim::metrics::SlipComparison {
-    use std::sync::atomic::AtomicBool;
-    use twmr_sim::runner::{RunOptions, load_robot, run_scene};
-    let scene = Scene::load(Path::new(scene_file), &["analytic.enabled=true".into()]).unwrap();
-    let model = load_robot(&scene).unwrap();
-    let dir = std::env::temp_dir().join(format!(
-        "twmr-test-compare-{}-{}",
-        scene.name,
-        std::process::id()
-    ));
+    use twmr_sim::runner::RunOptions;
+    let scene = common::scene(scene_file, &["analytic.enabled=true"]);
     let options = RunOptions {
-        out_dir: dir.clone(),
         rrd: false,
-        progress: false,
         ..RunOptions::default()
     };
-    let report = run_scene(&scene, &model, &options, &AtomicBool::new(false)).unwrap();
+    let (report, _dir) = common::run_with_outputs(&scene, options);
     let (comparison, path) = report.comparison.expect("analytic side ran");
     assert!(path.exists());
     let csv = std::fs::read_to_string(report.csv_path.unwrap()).unwrap();
@@ -139,7 +131,6 @@ fn compare(scene_file: &str) -> twmr_sim::metrics::SlipComparison {
             .unwrap()
             .contains("predicted_slip_long_right [m/s]")
     );
-    let _ = std::fs::remove_dir_all(&dir);
     comparison
 }
 

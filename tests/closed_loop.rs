@@ -1,25 +1,14 @@
 //! The controller in closed loop with the contact physics.
 
-use std::path::Path;
+mod common;
 
-use twmr_sim::robot::RobotModel;
-use twmr_sim::scene::Scene;
-use twmr_sim::sim::{Simulation, Status};
-
-fn run(scene_file: &str, overrides: &[&str]) -> Simulation {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    let scene = Scene::load(Path::new(scene_file), &o).expect("scene loads");
-    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).expect("robot loads");
-    let mut sim = Simulation::new(&scene, &model);
-    while sim.step().is_some() {}
-    sim
-}
+use common::simulate as run;
+use twmr_sim::sample::Status;
 
 #[test]
 fn tracks_the_circle_within_5_mm_rms_when_started_on_it() {
-    let sim = run("scenes/circle_on_path.toml", &["ground.mu=0.7"]);
-    assert_eq!(sim.status(), Some(&Status::Completed));
-    let m = sim.metrics();
+    let (status, m) = run("scenes/circle_on_path.toml", &["ground.mu=0.7"]);
+    assert_eq!(status, Status::Completed);
     assert!(m.duration > 62.0, "one lap: {:.2} s", m.duration);
     assert!(
         m.rmse_position < 0.005,
@@ -29,18 +18,18 @@ fn tracks_the_circle_within_5_mm_rms_when_started_on_it() {
     );
 }
 
+/// The paper scene converges to within a few mm (measured: 0.8–1.5 mm; without the
+/// COM-offset terms 2.2–2.8 cm).
 fn converges(scene_file: &str) {
-    let sim = run(scene_file, &[]);
-    let m = sim.metrics();
+    let (status, m) = run(scene_file, &[]);
     assert_eq!(
-        sim.status(),
-        Some(&Status::Completed),
-        "{scene_file}: {:?} at {:.2} s",
-        sim.status(),
+        status,
+        Status::Completed,
+        "{scene_file}: {status:?} at {:.2} s",
         m.duration
     );
     assert!(
-        m.final_position_error < 0.1,
+        m.final_position_error < 0.005,
         "{scene_file}: final position error {:.4} m (RMSE {:.3} m)",
         m.final_position_error,
         m.rmse_position
@@ -72,20 +61,16 @@ fn braking_beyond_the_tip_limit_tips_the_robot_forward_and_ends_the_run() {
         "scenes/circle.toml",
         &[line, "duration=6", "initial.v=1.5", "controller.a_max=3"],
     );
-    assert_eq!(gentle.status(), Some(&Status::Completed));
+    assert_eq!(gentle.0, Status::Completed);
     let hard = run(
         "scenes/circle.toml",
         &[line, "duration=6", "initial.v=1.5", "controller.a_max=60"],
     );
-    match hard.status() {
-        Some(Status::TippedOver(reason)) => assert!(reason.contains("tilted"), "{reason}"),
+    match &hard.0 {
+        Status::TippedOver(reason) => assert!(reason.contains("tilted"), "{reason}"),
         other => panic!("expected a tip-over, got {other:?}"),
     }
-    assert!(
-        hard.metrics().duration < 1.0,
-        "ended at {:.3} s",
-        hard.metrics().duration
-    );
+    assert!(hard.1.duration < 1.0, "ended at {:.3} s", hard.1.duration);
 }
 
 #[test]
@@ -94,9 +79,8 @@ fn sliding_mode_law_and_a_100_hz_controller_also_track_the_circle() {
         &["controller.velocity_law=\"smc\""][..],
         &["controller.rate=100"][..],
     ] {
-        let sim = run("scenes/circle_on_path.toml", overrides);
-        assert_eq!(sim.status(), Some(&Status::Completed), "{overrides:?}");
-        let m = sim.metrics();
+        let (status, m) = run("scenes/circle_on_path.toml", overrides);
+        assert_eq!(status, Status::Completed, "{overrides:?}");
         assert!(
             m.rmse_position < 0.005,
             "{overrides:?}: RMS position error {:.5} m",

@@ -1,19 +1,14 @@
 //! Physical claims about the contact physics, each checked against a closed form.
 
-use std::path::Path;
+mod common;
 
+use common::{robot, world as new_world};
 use rapier3d::prelude::*;
 use twmr_sim::physics::World;
-use twmr_sim::robot::RobotModel;
 use twmr_sim::scene::Scene;
 
 fn scene(overrides: &[&str]) -> Scene {
-    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    Scene::load(Path::new("scenes/circle.toml"), &o).expect("scene loads")
-}
-
-fn robot(scene: &Scene) -> RobotModel {
-    RobotModel::load(&scene.robot, &scene.robot.urdf).expect("robot loads")
+    common::scene("scenes/circle.toml", overrides)
 }
 
 /// NOTE: the block's rotations are locked. Free, Rapier's per-contact friction (solved with the
@@ -24,7 +19,7 @@ fn robot(scene: &Scene) -> RobotModel {
 fn block_decelerates_at_mu_g() {
     for mu in [0.2, 0.5, 0.8] {
         let s = scene(&[&format!("ground.mu={mu}")]);
-        let mut world = World::new(&robot(&s), &s);
+        let mut world = new_world(&s, &robot(&s));
         let dt = world.dt();
         // A 2 kg box far from the robot, resting on the ground.
         let half = 0.1f32;
@@ -76,7 +71,7 @@ fn settle(world: &mut World, seconds: f64) {
 fn robot_at_rest_carries_its_weight_as_statics_predicts() {
     let s = scene(&[]);
     let model = robot(&s);
-    let mut world = World::new(&model, &s);
+    let mut world = new_world(&s, &model);
     settle(&mut world, 1.0);
     let n = 200;
     let mut sums = [0.0; 3];
@@ -112,7 +107,7 @@ fn robot_at_rest_carries_its_weight_as_statics_predicts() {
 fn drive(torque: f64, seconds: f64) -> (f64, f64, f64, Vec<(f64, f64)>) {
     let s = scene(&["ground.mu=0.7"]);
     let model = robot(&s);
-    let mut world = World::new(&model, &s);
+    let mut world = new_world(&s, &model);
     settle(&mut world, 0.5);
     let start = world.measure();
     let steps = (seconds / world.dt()).round() as usize;
@@ -192,7 +187,7 @@ fn torque_above_traction_limit_spins_the_wheel_on_ice() {
     let n = model.static_normal_loads(s.physics.gravity);
     let traction_torque = 0.1 * n[0] * model.wheel_radius();
     let torque = 8.0 * traction_torque;
-    let mut world = World::new(&model, &s);
+    let mut world = new_world(&s, &model);
     settle(&mut world, 0.5);
     for _ in 0..500 {
         let applied = world.motor_torque([torque, torque]);
@@ -215,7 +210,7 @@ fn slip_ratio_is_zero_for_torques_below_the_traction_limit() {
     let model = robot(&s);
     let n = model.static_normal_loads(s.physics.gravity);
     let torque = 0.2 * 0.1 * n[0] * model.wheel_radius();
-    let mut world = World::new(&model, &s);
+    let mut world = new_world(&s, &model);
     settle(&mut world, 0.5);
     let mut max_kappa: f64 = 0.0;
     for _ in 0..500 {
@@ -237,7 +232,7 @@ fn wheels_slip_on_an_ice_patch_and_grip_off_it() {
         "ground.patches=[{min=[-40.0,-5.0],max=[-0.3,5.0],mu=0.05}]",
     ]);
     let model = robot(&s);
-    let mut world = World::new(&model, &s);
+    let mut world = new_world(&s, &model);
     settle(&mut world, 0.5);
     let mut max_slip_off: f64 = 0.0;
     let mut min_kappa_on: f64 = 0.0;
@@ -276,7 +271,7 @@ fn block_sticks_below_mu_static_and_slides_at_mu_kinetic() {
     // accelerates at (0.65 − μ_k) g; released, it decelerates at μ_k g.
     let s = scene(&["ground.mu=0.6", "ground.mu_kinetic=0.4"]);
     let g = s.physics.gravity;
-    let mut world = World::new(&robot(&s), &s);
+    let mut world = new_world(&s, &robot(&s));
     let dt = world.dt();
     let (mass, half) = (2.0f32, 0.1f32);
     let rapier = world.rapier_mut();

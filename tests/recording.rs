@@ -40,10 +40,9 @@ fn recording_holds_scene_robot_and_time_series() {
     let dir = std::env::temp_dir().join(format!("twmr-test-rrd-{}", std::process::id()));
     let options = RunOptions {
         out_dir: dir.clone(),
-        progress: false,
         ..RunOptions::default()
     };
-    let report = run_scene(&scene, &model, &options, &AtomicBool::new(false)).unwrap();
+    let report = run_scene(&scene, &model, &options, &AtomicBool::new(false), |_| {}).unwrap();
     let rows = rows_per_entity(report.rrd_path.as_ref().unwrap());
 
     // 2 s at 50 Hz: samples at 0, 0.02, …, 2.00.

@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use twmr_sim::physics::World;
+mod common;
+
 use twmr_sim::robot::RobotModel;
 use twmr_sim::scene::Scene;
 
@@ -100,7 +101,7 @@ fn another_urdf_loads_and_drives() {
     assert!(!model.bodies[0].visuals.is_empty());
 
     // Equal positive torques roll it forward, and it stays upright.
-    let mut world = World::new(&model, &scene);
+    let mut world = common::world(&scene, &model);
     for _ in 0..300 {
         world.step([0.0, 0.0]);
     }

@@ -39,9 +39,17 @@ fn sweep_runs_every_combination_and_matches_single_runs() {
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 5, "header + 2 × 2 runs:\n{table}");
     assert!(rows[0].starts_with("ground.mu,limiter.mode,name,status"));
+    let header: Vec<&str> = rows[0].split(',').collect();
+    let column = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column `{name}` in {header:?}"))
+    };
+    let (right, left) = (column("slip_time_right [s]"), column("slip_time_left [s]"));
     let slip_time = |row: &str| -> f64 {
         let cols: Vec<&str> = row.split(',').collect();
-        cols[9].parse::<f64>().unwrap() + cols[10].parse::<f64>().unwrap()
+        cols[right].parse::<f64>().unwrap() + cols[left].parse::<f64>().unwrap()
     };
     // μ = 0.1 slips longer than μ = 0.5 under the same commands.
     assert!(rows[1].starts_with("0.1,off") && rows[3].starts_with("0.5,off"));

@@ -1,0 +1,69 @@
+//! The scene-and-robot setup every integration test shares.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use twmr_sim::metrics::Metrics;
+use twmr_sim::physics::World;
+use twmr_sim::robot::RobotModel;
+use twmr_sim::runner::{RunOptions, RunReport, run_scene};
+use twmr_sim::sample::Status;
+use twmr_sim::scene::Scene;
+use twmr_sim::sim::Simulation;
+use twmr_sim::surface::SurfaceMap;
+
+/// A scene file with `--set` overrides.
+pub fn scene(file: &str, overrides: &[&str]) -> Scene {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scene::load(Path::new(file), &o).expect("scene loads")
+}
+
+/// The robot of a scene.
+pub fn robot(scene: &Scene) -> RobotModel {
+    RobotModel::load(&scene.robot, &scene.robot.urdf).expect("robot loads")
+}
+
+/// `scenes/circle.toml` with overrides, and its robot.
+pub fn setup(overrides: &[&str]) -> (Scene, RobotModel) {
+    let s = scene("scenes/circle.toml", overrides);
+    let m = robot(&s);
+    (s, m)
+}
+
+/// The Rapier world of a scene, with the robot at its initial state.
+pub fn world(scene: &Scene, model: &RobotModel) -> World {
+    World::new(
+        model,
+        &SurfaceMap::new(&scene.ground),
+        &scene.robot,
+        &scene.physics,
+        &scene.initial,
+    )
+}
+
+/// Runs a scene to its end in memory; returns how it ended and its metrics.
+pub fn simulate(file: &str, overrides: &[&str]) -> (Status, Metrics) {
+    let s = scene(file, overrides);
+    let m = robot(&s);
+    let mut sim = Simulation::new(&s, &m, &SurfaceMap::new(&s.ground));
+    let mut metrics = Metrics::new(s.physics.dt);
+    while let Some(sample) = sim.step() {
+        metrics.add(&sample);
+    }
+    (sim.status().cloned().expect("the run ended"), metrics)
+}
+
+/// Runs a scene with its outputs in a fresh temporary directory (kept alive by the returned
+/// guard).
+pub fn run_with_outputs(scene: &Scene, options: RunOptions) -> (RunReport, tempfile::TempDir) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let options = RunOptions {
+        out_dir: dir.path().to_path_buf(),
+        ..options
+    };
+    let model = robot(scene);
+    let report =
+        run_scene(scene, &model, &options, &AtomicBool::new(false), |_| {}).expect("run succeeds");
+    (report, dir)
+}
