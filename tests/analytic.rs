@@ -58,7 +58,7 @@ fn twin_follows_the_physics_when_no_wheel_slips() {
     assert!(max_slip < 1e-3, "physics slip {max_slip:e} m/s");
     assert!(max_twin_slip < 1e-3, "twin slip {max_twin_slip:e} m/s");
     assert!(
-        divergence < 0.01 * travelled,
+        divergence < 0.003 * travelled,
         "twin {divergence:.4} m from the physics after {travelled:.2} m"
     );
 }
@@ -101,15 +101,15 @@ fn both_detect_slip_under_a_torque_step_above_the_traction_limit() {
         onset_model.expect("model slips"),
     );
     assert!(
-        (p - m).abs() <= 0.020,
-        "onset physics {p:.3} s, model {m:.3} s"
+        (p - m).abs() <= 0.002,
+        "onset physics {p:.4} s, model {m:.4} s"
     );
     let n = steady.len() as f64;
     let physics = steady.iter().map(|s| s.0).sum::<f64>() / n;
     let model_slip = steady.iter().map(|s| s.1).sum::<f64>() / n;
     assert!(physics.abs() > 0.05, "physics steady slip {physics:.4} m/s");
     assert!(
-        (physics - model_slip).abs() / physics.abs() < 0.10,
+        (physics - model_slip).abs() / physics.abs() < 0.05,
         "steady slip: physics {physics:.4} m/s, model {model_slip:.4} m/s"
     );
 }
@@ -145,8 +145,8 @@ fn slip_scene_slips_in_both_and_the_traction_limiter_prevents_it() {
             "slip starts at the speed step, not before: {p:.3} s"
         );
         assert!(
-            (p - m).abs() <= 0.020,
-            "onset physics {p:.3} s, model {m:.3} s"
+            (p - m).abs() <= 0.002,
+            "onset physics {p:.4} s, model {m:.4} s"
         );
     }
     assert!(
@@ -161,7 +161,7 @@ fn slip_scene_slips_in_both_and_the_traction_limiter_prevents_it() {
     );
     for i in 0..2 {
         let d = c.onset_difference_predict[i].expect("both slip");
-        assert!(d.abs() <= 0.020, "onset difference {d:.3} s");
+        assert!(d.abs() <= 0.002, "onset difference {d:.4} s");
     }
     let limited = compare("scenes/slip_step_limited.toml");
     assert_eq!(
@@ -169,4 +169,51 @@ fn slip_scene_slips_in_both_and_the_traction_limiter_prevents_it() {
         [None, None],
         "slip despite the traction limiter"
     );
+}
+
+#[test]
+fn traction_limit_is_where_the_slip_model_starts_to_slip() {
+    // The `traction` limiter bounds τ to I_w γ̈ + μ N R. Two wheels each at that bound, with γ̈
+    // the acceleration their traction gives the robot (a = 2 μ N / m), push exactly μ N each:
+    // 2 % below the bound the slip model (an independent time-stepping solve of the planar
+    // dynamics with Coulomb traction) must stick, 2 % above it must slip.
+    use twmr_sim::analytic::slip::SlipModel;
+    use twmr_sim::analytic::{Params, State};
+    use twmr_sim::control::limiter::{LimiterMode, WheelLimitInput, WheelParams, bounds};
+    use twmr_sim::surface::Friction;
+    let (_, model) = setup(&[]);
+    let params = Params::new(&model);
+    let slip_model = SlipModel::new(params);
+    let (mu, n) = (0.3, 40.0);
+    let friction = Friction {
+        mu_static: mu,
+        mu_kinetic: mu,
+    };
+    let accel = 2.0 * mu * n / params.mass;
+    let wheel = WheelParams::from(&model.wheels[0]);
+    let [_, limit] = bounds(
+        LimiterMode::Traction,
+        &wheel,
+        &WheelLimitInput {
+            mu,
+            normal_force: n,
+            spin_acceleration: accel / wheel.radius,
+        },
+    );
+    for (factor, slips) in [(0.98, false), (1.02, true)] {
+        let torque = factor * limit;
+        let mut state = State::default();
+        let mut slipped = false;
+        for _ in 0..200 {
+            let step = slip_model.step(&state, [torque, torque], [n, n], [friction; 2], 1e-3);
+            slipped |= step.slipping[0] || step.slipping[1];
+            state = step.state;
+        }
+        assert_eq!(
+            slipped,
+            slips,
+            "τ = {factor} × {limit:.4} N·m (μNR = {:.4} N·m)",
+            mu * n * wheel.radius
+        );
+    }
 }

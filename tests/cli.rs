@@ -89,7 +89,27 @@ fn run_writes_csv_with_units_and_a_summary() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("infinity.summary.json")).unwrap())
             .unwrap();
     assert_eq!(summary["status"], "completed");
-    assert!(summary["metrics"]["rmse_position"].as_f64().unwrap() > 0.0);
+    // The summary's RMSE (every physics step) agrees with the one the CSV's samples give
+    // (every 10th step): √mean(e_dist²).
+    let e_dist = header.iter().position(|h| *h == "e_dist [m]").unwrap();
+    let from_csv = (rows
+        .iter()
+        .map(|r| {
+            r.split(',')
+                .nth(e_dist)
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+                .powi(2)
+        })
+        .sum::<f64>()
+        / rows.len() as f64)
+        .sqrt();
+    let rmse = summary["metrics"]["rmse_position"].as_f64().unwrap();
+    assert!(
+        (rmse - from_csv).abs() / from_csv < 0.01,
+        "summary RMSE {rmse} m, from the CSV {from_csv} m"
+    );
     assert_eq!(summary["scene"]["ground"]["mu"], 0.7);
     assert_eq!(
         summary["scene"]["physics"]["dt"], 0.001,
@@ -208,6 +228,22 @@ fn bad_scenes_are_rejected_with_file_and_key() {
         &["ok.toml", "not to the right"],
     );
     rejects(&ok, &["nonsense"], &["ok.toml", "key=value"]);
+    // A bad value in a flattened group of [controller] still names its key.
+    rejects(
+        &ok,
+        &["controller.k2=\"high\""],
+        &["ok.toml", "controller.k2"],
+    );
+    rejects(
+        &ok,
+        &["controller.smc_boundary=0"],
+        &["ok.toml", "controller.smc_boundary"],
+    );
+    rejects(
+        &ok,
+        &["controller.bogus=1"],
+        &["ok.toml", "controller", "bogus"],
+    );
     let broken = write(&dir, "broken.toml", "duration = [1.0\n");
     rejects(&broken, &[], &["broken.toml"]);
     rejects(&dir.join("absent.toml"), &[], &["absent.toml"]);

@@ -135,7 +135,7 @@ fn equal_small_torques_drive_straight_without_slip() {
     let (drift, max_kappa, travelled, _) = drive(-0.1, 5.0);
     assert!(travelled > 2.0, "only {travelled:.3} m travelled");
     assert!(
-        drift < 0.5,
+        drift < 0.01,
         "heading drifted {drift:.3}° over {travelled:.2} m"
     );
     assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.5}");

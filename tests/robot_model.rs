@@ -125,3 +125,42 @@ fn another_urdf_loads_and_drives() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn load_transfer_balances_the_accelerating_robot() {
+    // Independent of the pitch and roll formulas of `LoadModel::at`: the three contact loads of
+    // the rigid robot with the d'Alembert force −m·a at its COM (height h above the ground)
+    // solve ΣN = m g, Σ N_i x_i = m (g x_c − h a_x), Σ N_i y_i = m (g y_c − h a_y) (moments
+    // about axes on the ground, chassis frame).
+    let (scene, model) = common::setup(&[]);
+    let g = scene.physics.gravity;
+    let loads = model.load_model(g);
+    let m = model.mass();
+    let com = model.com_in_chassis();
+    let ground_z = model.wheels[0].centre_in_chassis.z - model.wheels[0].radius;
+    let h = com.z - ground_z;
+    let p = [
+        model.wheels[0].centre_in_chassis,
+        model.wheels[1].centre_in_chassis,
+        model.caster.contact_in_chassis,
+    ];
+    let a = nalgebra::Matrix3::new(
+        1.0, 1.0, 1.0, p[0].x, p[1].x, p[2].x, p[0].y, p[1].y, p[2].y,
+    );
+    for (a_x, a_y) in [(0.0, 0.0), (1.0, 0.0), (-2.0, 0.0), (0.0, 2.0), (0.5, -1.5)] {
+        let b = nalgebra::Vector3::new(m * g, m * (g * com.x - h * a_x), m * (g * com.y - h * a_y));
+        let expected = a.lu().solve(&b).unwrap();
+        let got = loads.at(a_x, a_y);
+        for i in 0..3 {
+            assert!(
+                (got[i] - expected[i]).abs() < 1e-9,
+                "a = ({a_x}, {a_y}) m/s²: loads {got:?}, equilibrium {expected:?}"
+            );
+        }
+    }
+    // Turning left loads the outer (right) wheel; braking unloads the caster behind the axle.
+    let turn = loads.at(0.0, 2.0);
+    assert!(turn[0] > turn[1]);
+    let brake = loads.at(-2.0, 0.0);
+    assert!(brake[2] < loads.static_loads[2]);
+}

@@ -148,9 +148,10 @@ mod tests {
         let [lo, hi] = bounds(LimiterMode::Paper, &w, &input);
         assert!((hi - 8.72).abs() < 0.01, "paper limit {hi}");
         assert_eq!(lo, -hi);
+        assert_eq!(paper_limit(&w, 0.7, 98.1), hi);
+        // Eq. (31)'s isolated wheel (I_wy once, not twice) allows less. The `traction` bound
+        // is checked against the slip model in tests/analytic.rs.
         let [_, wheel] = bounds(LimiterMode::Wheel, &w, &input);
         assert!(wheel < hi);
-        let [tlo, thi] = bounds(LimiterMode::Traction, &w, &input);
-        assert!((thi - 0.7 * 98.1 * 0.0635).abs() < 1e-12 && (tlo + thi).abs() < 1e-12);
     }
 }
