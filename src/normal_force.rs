@@ -39,23 +39,15 @@ impl NormalForceSource {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalForces {
     source: NormalForceSource,
-    before_contact: NormalForceSource,
     paper_value: f64,
     loads: LoadModel,
 }
 
 impl NormalForces {
-    /// N from `source`; `paper_value` (N) is the constant of [`NormalForceSource::Paper`];
-    /// `before_contact` stands in for `measured` before the first contact is solved.
-    pub fn new(
-        source: NormalForceSource,
-        before_contact: NormalForceSource,
-        paper_value: f64,
-        loads: LoadModel,
-    ) -> Self {
+    /// N from `source`; `paper_value` (N) is the constant of [`NormalForceSource::Paper`].
+    pub fn new(source: NormalForceSource, paper_value: f64, loads: LoadModel) -> Self {
         NormalForces {
             source,
-            before_contact,
             paper_value,
             loads,
         }
@@ -64,7 +56,8 @@ impl NormalForces {
     /// N `[right, left]` (N, ≥ 0) at the instant of `m`.
     pub fn resolve(&self, m: &Measurement) -> [f64; 2] {
         let source = match self.source {
-            NormalForceSource::Measured if !m.contact_known() => self.before_contact,
+            // Before the first physics step no contact has been solved: statics.
+            NormalForceSource::Measured if !m.contact_known() => NormalForceSource::Static,
             s => s,
         };
         let statics = self.loads.static_loads;

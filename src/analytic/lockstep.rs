@@ -13,7 +13,7 @@ use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
 use crate::control::limiter::{WheelParams, paper_limit};
 use crate::measurement::Measurement;
-use crate::normal_force::{NormalForceSource, NormalForces};
+use crate::normal_force::NormalForces;
 use crate::robot::{LoadModel, RobotModel, WheelModel};
 use crate::slip::SlipCriterion;
 use crate::surface::{Friction, SurfaceMap};
@@ -101,13 +101,7 @@ impl AnalyticModels {
             model: SlipModel::new(Params::new(robot)),
             surface: surface.clone(),
             loads,
-            // Before the first contact, statics plus the centripetal load transfer u·r.
-            predictor_normals: NormalForces::new(
-                params.normal_force,
-                NormalForceSource::Model,
-                paper_normal_force,
-                loads,
-            ),
+            predictor_normals: NormalForces::new(params.normal_force, paper_normal_force, loads),
             slip,
             wheels: robot.wheels.clone(),
             twin: None,

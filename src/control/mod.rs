@@ -9,7 +9,7 @@ pub mod velocity;
 use serde::{Deserialize, Serialize};
 
 use crate::measurement::Measurement;
-use crate::normal_force::{NormalForceSource, NormalForces};
+use crate::normal_force::NormalForces;
 use crate::param::{self, ParamError};
 use crate::robot::{RobotModel, Side};
 use crate::trajectory::Reference;
@@ -147,7 +147,6 @@ impl Controller {
             limiter_mode: limiter.mode,
             normal_forces: NormalForces::new(
                 limiter.normal_force,
-                NormalForceSource::Static,
                 limiter.paper_normal_force,
                 model.load_model(gravity),
             ),

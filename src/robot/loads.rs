@@ -10,10 +10,6 @@ pub struct LoadModel {
     pub static_loads: [f64; 3],
     /// Robot mass m (kg).
     pub mass: f64,
-    /// Gravity g (m/s²).
-    pub gravity: f64,
-    /// COM offset ahead of Q along the heading d (m).
-    pub com_offset: f64,
     /// COM height above the ground h (m).
     pub com_height: f64,
     /// Half track a (m).
@@ -34,20 +30,15 @@ impl LoadModel {
     /// NOTE: this is the load transfer of a rigid body; the wheels' spin angular momentum adds
     /// 2 I_w/R to m h in both (DESIGN.md, "Load transfer carries the wheels' spin").
     pub fn at(&self, a_x: f64, a_y: f64) -> [f64; 3] {
-        let (m, g, d, h, xc) = (
-            self.mass,
-            self.gravity,
-            self.com_offset,
-            self.com_height,
-            self.caster_x,
-        );
-        let caster = (m * (g * (-d) + a_x * h) / (-xc)).max(0.0);
-        let axle = (m * g - caster).max(0.0);
-        let diff = m * a_y * h / self.half_track;
+        let [right, left, caster] = self.static_loads;
+        let (m, h) = (self.mass, self.com_height);
+        let caster_now = (caster + m * a_x * h / (-self.caster_x)).max(0.0);
+        let onto_axle = caster - caster_now;
+        let roll = m * a_y * h / self.half_track;
         [
-            ((axle + diff) / 2.0).max(0.0),
-            ((axle - diff) / 2.0).max(0.0),
-            caster,
+            (right + (onto_axle + roll) / 2.0).max(0.0),
+            (left + (onto_axle - roll) / 2.0).max(0.0),
+            caster_now,
         ]
     }
 }

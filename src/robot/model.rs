@@ -349,8 +349,6 @@ impl RobotModel {
         LoadModel {
             static_loads: self.static_normal_loads(gravity),
             mass: self.mass(),
-            gravity,
-            com_offset: d.dot(&forward),
             com_height: self.q_height() + d.z,
             half_track: self.half_track(),
             caster_x: (self.caster.contact_in_chassis - self.q_in_chassis).dot(&forward),
