@@ -12,7 +12,7 @@ use crate::metrics::{Metrics, SlipComparison};
 use crate::output::{PartialFile, remove_stale, write_atomically};
 use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks};
 use crate::robot::RobotModel;
-use crate::sample::Status;
+use crate::sample::{Sample, Status};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::summary::Summary;
@@ -134,6 +134,94 @@ pub fn recording_setup(scene: &Scene) -> RecordingSetup {
     }
 }
 
+/// The per-sample outputs of a run while it goes: the recording and the CSV, each written
+/// under its `.partial` name until [`Recorders::finish`].
+struct Recorders {
+    rerun: Option<RerunRecorder>,
+    csv: Option<CsvRecorder>,
+    rrd_file: Option<PartialFile>,
+    csv_file: Option<PartialFile>,
+    every: usize,
+}
+
+impl Recorders {
+    /// Opens what `options` asks for.
+    fn open(
+        scene: &Scene,
+        model: &RobotModel,
+        surface: &SurfaceMap,
+        options: &RunOptions,
+        paths: &OutputPaths,
+    ) -> anyhow::Result<Self> {
+        let rrd_file = options.rrd.then(|| PartialFile::new(&paths.rrd));
+        let csv_file = options.csv.then(|| PartialFile::new(&paths.csv));
+        let sinks = RerunSinks {
+            file: rrd_file.as_ref().map(|f| f.partial().to_path_buf()),
+            connect: options.connect.clone(),
+            spawn: options.spawn,
+        };
+        let rerun = if sinks.any() {
+            Some(RerunRecorder::new(
+                &sinks,
+                &recording_setup(scene),
+                model,
+                surface,
+            )?)
+        } else {
+            None
+        };
+        let csv = match &csv_file {
+            Some(f) => Some(CsvRecorder::create(f.partial(), scene.analytic.enabled)?),
+            None => None,
+        };
+        Ok(Recorders {
+            rerun,
+            csv,
+            rrd_file,
+            csv_file,
+            every: scene.steps_per_record(),
+        })
+    }
+
+    /// Records a sample if it falls on the record rate (or is the last).
+    fn push(&mut self, sample: &Sample) -> anyhow::Result<()> {
+        if sample.step.is_multiple_of(self.every) || sample.last {
+            if let Some(r) = self.rerun.as_mut() {
+                r.push(sample)?;
+            }
+            if let Some(c) = self.csv.as_mut() {
+                c.push(sample)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Finishes both files (the recording gets its footer whatever happened), and renames them
+    /// to their final names if `complete`.
+    fn finish(self, complete: bool) -> anyhow::Result<Recorded> {
+        let rerun_done = self.rerun.map(RerunRecorder::finish).transpose();
+        let csv_done = self.csv.map(CsvRecorder::finish).transpose();
+        let warnings: Vec<String> = rerun_done?.flatten().into_iter().collect();
+        csv_done?;
+        let (rrd, csv) = if complete {
+            (
+                self.rrd_file.map(PartialFile::commit).transpose()?,
+                self.csv_file.map(PartialFile::commit).transpose()?,
+            )
+        } else {
+            (None, None)
+        };
+        Ok(Recorded { rrd, csv, warnings })
+    }
+}
+
+/// What [`Recorders::finish`] wrote.
+struct Recorded {
+    rrd: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    warnings: Vec<String>,
+}
+
 /// Runs a scene to the end (or until `interrupt` is set) and writes its outputs;
 /// `on_progress` hears every [`PROGRESS_EVERY`] steps. The summary is written last, so a
 /// summary on disk means the other files are complete.
@@ -157,35 +245,10 @@ pub fn run_scene(
     for stale in [&paths.summary, &paths.compare, &paths.rrd, &paths.csv] {
         remove_stale(stale)?;
     }
-    let (rrd_file, csv_file) = (PartialFile::new(&paths.rrd), PartialFile::new(&paths.csv));
 
     let surface = SurfaceMap::new(&scene.ground);
     let mut sim = Simulation::new(scene, model, &surface);
-    let sinks = RerunSinks {
-        file: options.rrd.then(|| rrd_file.partial().to_path_buf()),
-        connect: options.connect.clone(),
-        spawn: options.spawn,
-    };
-    let mut rerun = if sinks.any() {
-        Some(RerunRecorder::new(
-            &sinks,
-            &recording_setup(scene),
-            model,
-            &surface,
-        )?)
-    } else {
-        None
-    };
-    let mut csv = if options.csv {
-        Some(CsvRecorder::create(
-            csv_file.partial(),
-            scene.analytic.enabled,
-        )?)
-    } else {
-        None
-    };
-
-    let every = scene.steps_per_record();
+    let mut recorders = Recorders::open(scene, model, &surface, options, &paths)?;
     let total_steps = sim.total_steps();
     let mut metrics = Metrics::new(scene.physics.dt);
     let mut comparison = scene
@@ -197,14 +260,7 @@ pub fn run_scene(
         if let Some(c) = comparison.as_mut() {
             c.add(sample);
         }
-        if sample.step.is_multiple_of(every) || sample.last {
-            if let Some(r) = rerun.as_mut() {
-                r.push(sample)?;
-            }
-            if let Some(c) = csv.as_mut() {
-                c.push(sample)?;
-            }
-        }
+        recorders.push(sample)?;
         if sample.step.is_multiple_of(PROGRESS_EVERY) {
             on_progress(Progress {
                 step: sample.step,
@@ -214,14 +270,9 @@ pub fn run_scene(
         }
         Ok(())
     });
-    // Finish the files whatever happened, so the recording gets its footer.
-    let rerun_done = rerun.map(RerunRecorder::finish).transpose();
-    let csv_done = csv.map(CsvRecorder::finish).transpose();
+    let finished = recorders.finish(result.is_ok());
     let status: Status = result?;
-    let warnings: Vec<String> = rerun_done?.flatten().into_iter().collect();
-    csv_done?;
-    let rrd_path = options.rrd.then(|| rrd_file.commit()).transpose()?;
-    let csv_path = options.csv.then(|| csv_file.commit()).transpose()?;
+    let recorded = finished?;
 
     let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
     let comparison = match comparison {
@@ -235,9 +286,9 @@ pub fn run_scene(
     Ok(RunReport {
         comparison,
         summary,
-        rrd_path,
-        csv_path,
+        rrd_path: recorded.rrd,
+        csv_path: recorded.csv,
         summary_path: paths.summary,
-        warnings,
+        warnings: recorded.warnings,
     })
 }

@@ -2,15 +2,17 @@
 //! joints) shared by every consumer — the Rapier world, the controller's feed-forward, the
 //! torque limiter, the analytic models and the recording's geometry.
 
+mod error;
+mod links;
 mod loads;
 mod model;
 mod spec;
 mod urdf;
 
+pub use error::{RobotError, UrdfProblem};
 pub use loads::LoadModel;
 pub use model::{
     BodyModel, CHASSIS, CasterModel, ColliderModel, RobotModel, Shape, Side, VisualModel,
     WheelModel,
 };
 pub use spec::{RobotSpec, WheelShape};
-pub use urdf::{RobotError, UrdfProblem};

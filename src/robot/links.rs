@@ -1,0 +1,184 @@
+//! URDF links merged into rigid bodies: masses and inertias combined about the common COM,
+//! collision and visual shapes carried over as primitives.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+use super::model::parallel_axis;
+use super::{BodyModel, ColliderModel, Shape, VisualModel};
+
+pub(super) fn rgba(c: &[f64; 4]) -> [f32; 4] {
+    [c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32]
+}
+
+/// URDF pose (xyz + fixed-axis roll-pitch-yaw) as an isometry.
+pub(super) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let [x, y, z] = p.xyz.0;
+    let [r, pi, ya] = p.rpy.0;
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(r, pi, ya),
+    )
+}
+
+fn shape_of(g: &urdf_rs::Geometry) -> Option<Shape> {
+    match *g {
+        urdf_rs::Geometry::Box { size } => Some(Shape::Box {
+            half_extents: Vector3::from(size.0) / 2.0,
+        }),
+        urdf_rs::Geometry::Cylinder { radius, length } => Some(Shape::Cylinder {
+            radius,
+            half_length: length / 2.0,
+        }),
+        urdf_rs::Geometry::Capsule { radius, length } => Some(Shape::Capsule {
+            radius,
+            half_length: length / 2.0,
+        }),
+        urdf_rs::Geometry::Sphere { radius } => Some(Shape::Sphere { radius }),
+        urdf_rs::Geometry::Mesh { .. } => None,
+    }
+}
+
+/// Rolling radius and width of a wheel body: its first cylinder (axis along the spin axis) or
+/// sphere, among colliders first, then visuals.
+pub(super) fn wheel_size(body: &BodyModel, axis_in_body: &Vector3<f64>) -> Option<(f64, f64)> {
+    let candidates = body
+        .colliders
+        .iter()
+        .map(|c| (&c.shape, &c.pose))
+        .chain(body.visuals.iter().map(|v| (&v.shape, &v.pose)));
+    for (shape, pose) in candidates {
+        match *shape {
+            Shape::Cylinder {
+                radius,
+                half_length,
+            } => {
+                let cyl_axis = pose.rotation * Vector3::z();
+                if cyl_axis.cross(axis_in_body).norm() < 1e-3 {
+                    return Some((radius, 2.0 * half_length));
+                }
+            }
+            Shape::Sphere { radius } => return Some((radius, 0.0)),
+            _ => {}
+        }
+    }
+    None
+}
+
+/// A rigid body being assembled from the links fixed to it.
+pub(super) struct BodyBuilder {
+    pub(super) model: BodyModel,
+    /// (mass, com in body, inertia about com in body frame) of each link.
+    parts: Vec<(f64, Vector3<f64>, Matrix3<f64>)>,
+}
+
+impl BodyBuilder {
+    pub(super) fn new(link: &str, pose_in_chassis: Isometry3<f64>) -> Self {
+        BodyBuilder {
+            model: BodyModel {
+                name: link.to_string(),
+                links: Vec::new(),
+                pose_in_chassis,
+                mass: 0.0,
+                com: Vector3::zeros(),
+                inertia: Matrix3::zeros(),
+                colliders: Vec::new(),
+                visuals: Vec::new(),
+            },
+            parts: Vec::new(),
+        }
+    }
+
+    pub(super) fn add_link(
+        &mut self,
+        link: &urdf_rs::Link,
+        pose_in_body: &Isometry3<f64>,
+        materials: &HashMap<&str, [f32; 4]>,
+        warnings: &mut Vec<String>,
+    ) {
+        self.model.links.push(link.name.clone());
+        let inertial = &link.inertial;
+        if inertial.mass.value > 0.0 {
+            let frame = pose_in_body * pose(&inertial.origin);
+            let i = &inertial.inertia;
+            let local = Matrix3::new(
+                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+            );
+            let r = frame.rotation.to_rotation_matrix();
+            self.parts.push((
+                inertial.mass.value,
+                frame.translation.vector,
+                r * local * r.transpose(),
+            ));
+        }
+        let mut collision_shapes = Vec::new();
+        for c in &link.collision {
+            match shape_of(&c.geometry) {
+                Some(shape) => {
+                    let pose = pose_in_body * pose(&c.origin);
+                    collision_shapes.push((shape.clone(), pose));
+                    self.model.colliders.push(ColliderModel {
+                        link: link.name.clone(),
+                        pose,
+                        shape,
+                    });
+                }
+                None => warnings.push(format!(
+                    "link `{}`: mesh collision shapes are not supported, ignored",
+                    link.name
+                )),
+            }
+        }
+        for v in &link.visual {
+            let color = v
+                .material
+                .as_ref()
+                .and_then(|m| {
+                    m.color
+                        .as_ref()
+                        .map(|c| rgba(&c.rgba.0))
+                        .or_else(|| materials.get(m.name.as_str()).copied())
+                })
+                .unwrap_or([0.6, 0.6, 0.6, 1.0]);
+            match shape_of(&v.geometry) {
+                Some(shape) => self.model.visuals.push(VisualModel {
+                    link: link.name.clone(),
+                    pose: pose_in_body * pose(&v.origin),
+                    shape,
+                    rgba: color,
+                }),
+                None => {
+                    warnings.push(format!(
+                        "link `{}`: mesh visuals are not drawn, showing its collision shapes instead",
+                        link.name
+                    ));
+                    for (shape, pose) in &collision_shapes {
+                        self.model.visuals.push(VisualModel {
+                            link: link.name.clone(),
+                            pose: *pose,
+                            shape: shape.clone(),
+                            rgba: color,
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    pub(super) fn finish(mut self) -> BodyModel {
+        let mass: f64 = self.parts.iter().map(|p| p.0).sum();
+        if mass > 0.0 {
+            let com = self.parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / mass;
+            let inertia = self
+                .parts
+                .iter()
+                .map(|(m, c, i)| i + parallel_axis(*m, &(c - com)))
+                .sum();
+            self.model.mass = mass;
+            self.model.com = com;
+            self.model.inertia = inertia;
+        }
+        self.model
+    }
+}
