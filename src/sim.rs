@@ -78,11 +78,6 @@ impl Simulation {
         }
     }
 
-    /// The physics world.
-    pub fn world(&self) -> &World {
-        &self.world
-    }
-
     /// Physics steps taken so far.
     pub fn steps_taken(&self) -> usize {
         self.step
