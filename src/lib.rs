@@ -17,6 +17,8 @@
 #![warn(missing_docs)]
 
 // Ports and shared rules: these import none of the boxes below.
+pub mod artefacts;
+pub mod initial;
 pub mod measurement;
 pub mod normal_force;
 pub mod output;

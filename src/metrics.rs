@@ -19,6 +19,8 @@ pub struct Metrics {
     sum_sq_x: f64,
     #[serde(skip)]
     sum_sq_y: f64,
+    #[serde(skip)]
+    artefact_sums: ArtefactSums,
     /// √(mean over steps of e_x² + e_y²), world-frame position error of Q (m).
     pub rmse_position: f64,
     /// √(mean of e_x²) (m).
@@ -41,6 +43,24 @@ pub struct Metrics {
     pub energy: f64,
     /// max |applied torque| `[right, left]` (N·m).
     pub max_torque: [f64; 2],
+    /// Mean sideslip of Q per unit centripetal acceleration, w/(u·ω), over the steps that turn
+    /// (|u·ω| ≥ 0.05 m/s²) with no wheel slipping (s); null if there are none. Rigid rolling
+    /// contacts allow 0.
+    pub sideslip_ratio: f64,
+    /// max |w| over those steps (m/s).
+    pub max_sideslip_speed: f64,
+    /// Mean angle between each sliding wheel's friction force and −(its slip velocity)
+    /// `[right, left]` (rad); null if the wheel never slides. Coulomb's law says 0.
+    pub friction_direction_error: [f64; 2],
+    /// Largest such angle `[right, left]` (rad).
+    pub max_friction_direction_error: [f64; 2],
+    /// Mean share of the total lateral friction force that the right wheel carries, over the
+    /// steps with |ΣF_y| ≥ 1 N (null if none): the solver's pick of a statically
+    /// indeterminate split.
+    pub lateral_force_share_right: f64,
+    /// Mean share of the wheels' normal load on the right wheel over the same steps: what
+    /// lateral force ∝ N (a compliant tyre) would give.
+    pub normal_share_right: f64,
     /// Simulated time covered (s).
     pub duration: f64,
 }
@@ -65,6 +85,13 @@ impl Metrics {
             max_slip_speed: [0.0; 2],
             energy: 0.0,
             max_torque: [0.0; 2],
+            sideslip_ratio: f64::NAN,
+            max_sideslip_speed: 0.0,
+            friction_direction_error: [f64::NAN; 2],
+            max_friction_direction_error: [0.0; 2],
+            lateral_force_share_right: f64::NAN,
+            normal_share_right: f64::NAN,
+            artefact_sums: ArtefactSums::default(),
             duration: 0.0,
         }
     }
@@ -102,8 +129,60 @@ impl Metrics {
             self.energy += (s.applied_torque[i] * w.spin_rate).max(0.0) * self.dt;
             self.max_torque[i] = self.max_torque[i].max(s.applied_torque[i].abs());
         }
+        self.add_artefacts(s);
         self.duration = s.t;
     }
+
+    fn add_artefacts(&mut self, s: &Sample) {
+        let a = &s.artefacts;
+        let sums = &mut self.artefact_sums;
+        if a.sideslip_ratio.is_finite() {
+            sums.sideslip.add(a.sideslip_ratio);
+            self.sideslip_ratio = sums.sideslip.mean();
+            self.max_sideslip_speed = self.max_sideslip_speed.max(s.measurement.lateral.abs());
+        }
+        for i in 0..2 {
+            let e = a.friction_direction_error[i];
+            if e.is_finite() {
+                sums.direction[i].add(e);
+                self.friction_direction_error[i] = sums.direction[i].mean();
+                self.max_friction_direction_error[i] = self.max_friction_direction_error[i].max(e);
+            }
+        }
+        if a.lateral_force_share_right.is_finite() && a.normal_share_right.is_finite() {
+            sums.lateral_share.add(a.lateral_force_share_right);
+            sums.normal_share.add(a.normal_share_right);
+            self.lateral_force_share_right = sums.lateral_share.mean();
+            self.normal_share_right = sums.normal_share.mean();
+        }
+    }
+}
+
+/// A running mean.
+#[derive(Debug, Clone, Copy, Default)]
+struct Mean {
+    sum: f64,
+    n: usize,
+}
+
+impl Mean {
+    fn add(&mut self, v: f64) {
+        self.sum += v;
+        self.n += 1;
+    }
+
+    fn mean(&self) -> f64 {
+        self.sum / self.n as f64
+    }
+}
+
+/// The running sums behind the artefact figures.
+#[derive(Debug, Clone, Copy, Default)]
+struct ArtefactSums {
+    sideslip: Mean,
+    direction: [Mean; 2],
+    lateral_share: Mean,
+    normal_share: Mean,
 }
 
 impl Metrics {
@@ -145,6 +224,10 @@ fn unit_of(field: &str) -> &'static str {
         "max_slip_speed" => "m/s",
         "energy" => "J",
         "max_torque" => "N*m",
+        "sideslip_ratio" => "s",
+        "max_sideslip_speed" => "m/s",
+        "friction_direction_error" | "max_friction_direction_error" => "rad",
+        "lateral_force_share_right" | "normal_share_right" => "1",
         _ => "",
     }
 }
@@ -194,6 +277,9 @@ pub struct SlipComparison {
     pub rms_slip_difference_twin: [f64; 2],
     /// First time each wheel slips in the physics (s).
     pub onset_physics: [Option<f64>; 2],
+    /// First time each wheel's friction saturates in the physics, |F_t| ≥ 0.99 μ N (s): the loss
+    /// of grip, which the speed threshold only sees once the slip has built up.
+    pub onset_saturation: [Option<f64>; 2],
     /// First time the slip model (re-synchronised) predicts slip (s).
     pub onset_predict: [Option<f64>; 2],
     /// First time the no-slip predictor (required traction > μ_s N) predicts slip (s).
@@ -234,6 +320,7 @@ impl SlipComparison {
             rms_slip_difference_predict: [0.0; 2],
             rms_slip_difference_twin: [0.0; 2],
             onset_physics: [None; 2],
+            onset_saturation: [None; 2],
             onset_predict: [None; 2],
             onset_no_slip_margin: [None; 2],
             onset_paper: [None; 2],
@@ -275,6 +362,7 @@ impl SlipComparison {
             let paper = a.paper_predicts_slip[i];
             let twin = a.twin_slipping[i];
             first(&mut self.onset_physics[i], measured);
+            first(&mut self.onset_saturation[i], s.friction_saturated[i]);
             first(&mut self.onset_predict[i], a.predicted_slipping[i]);
             first(&mut self.onset_no_slip_margin[i], no_slip);
             first(&mut self.onset_paper[i], paper);

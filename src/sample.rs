@@ -6,6 +6,7 @@ use nalgebra::Isometry3;
 use serde::Serialize;
 
 use crate::analytic::AnalyticSample;
+use crate::artefacts::Artefacts;
 use crate::control::Command;
 use crate::measurement::Measurement;
 use crate::trajectory::Reference;
@@ -57,6 +58,10 @@ pub struct Sample {
     pub applied_torque: [f64; 2],
     /// Whether each wheel slips ([`crate::slip::SlipCriterion::is_slipping`]).
     pub slipping: [bool; 2],
+    /// Whether each wheel's friction is at its cone ([`crate::slip::is_saturated`]).
+    pub friction_saturated: [bool; 2],
+    /// The contact solver's artefacts at this step.
+    pub artefacts: Artefacts,
     /// The analytic models' view of the same instant, when they run.
     pub analytic: Option<AnalyticSample>,
     /// The bodies' world poses, for drawing.

@@ -8,6 +8,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::analytic::AnalyticModels;
+use crate::artefacts::Artefacts;
 use crate::control::{Command, Controller};
 use crate::measurement::Measurement;
 use crate::physics::{PhysicsParams, World};
@@ -44,13 +45,16 @@ impl Simulation {
         let steps_per_control = scene.steps_per_control();
         let control_dt = scene.physics.dt * steps_per_control as f64;
         let slip = scene.physics.slip_criterion();
+        let loads = model
+            .load_model(scene.physics.gravity)
+            .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
         Simulation {
             world: World::new(model, surface, &scene.robot, &scene.physics, &scene.initial),
             controller: Controller::new(
                 model,
                 &scene.controller,
                 &scene.limiter,
-                scene.physics.gravity,
+                loads,
                 control_dt,
             ),
             trajectory: Trajectory::new(&scene.trajectory),
@@ -58,7 +62,8 @@ impl Simulation {
                 AnalyticModels::new(
                     model,
                     surface,
-                    scene.physics.gravity,
+                    loads,
+                    &scene.initial,
                     &scene.analytic,
                     scene.limiter.paper_normal_force,
                     slip,
@@ -146,6 +151,15 @@ impl Simulation {
             command,
             applied_torque,
             slipping,
+            friction_saturated: measurement.wheels.map(|w| {
+                w.in_contact
+                    && crate::slip::is_saturated(
+                        w.friction_long.hypot(w.friction_lat),
+                        w.surface_mu,
+                        w.normal_force,
+                    )
+            }),
+            artefacts: Artefacts::of(&measurement, slipping),
             analytic,
             body_poses: self.world.body_poses(),
             last,

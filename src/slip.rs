@@ -5,6 +5,16 @@
 /// Slip-ratio denominator floor ε (m/s), so that a wheel at rest has κ = 0.
 pub const SLIP_RATIO_EPSILON: f64 = 1e-3;
 
+/// Fraction of the friction cone μN at which a contact counts as saturated.
+pub const SATURATION: f64 = 0.99;
+
+/// Whether a contact's friction force (magnitude `friction`, N) has reached the cone of
+/// friction `mu` under the normal force `normal` (N): |F_t| ≥ 0.99 μ N. It marks the loss of
+/// grip before the slip velocity has grown past the threshold.
+pub fn is_saturated(friction: f64, mu: f64, normal: f64) -> bool {
+    normal > 0.0 && friction >= SATURATION * mu * normal
+}
+
 /// The definition of slip of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipCriterion {

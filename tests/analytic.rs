@@ -13,7 +13,10 @@ fn analytic_models(scene: &Scene, model: &RobotModel) -> AnalyticModels {
     AnalyticModels::new(
         model,
         &SurfaceMap::new(&scene.ground),
-        scene.physics.gravity,
+        model
+            .load_model(scene.physics.gravity)
+            .with_lateral_compliance(scene.physics.lateral_stiffness_per_load),
+        &scene.initial,
         &scene.analytic,
         scene.limiter.paper_normal_force,
         scene.physics.slip_criterion(),
@@ -216,4 +219,68 @@ fn traction_limit_is_where_the_slip_model_starts_to_slip() {
             mu * n * wheel.radius
         );
     }
+}
+
+#[test]
+fn predictors_raise_no_false_alarm_in_the_tight_turn() {
+    // Nothing slips in the tight turn once the robot has landed on its wheels (the first two
+    // steps, while the contacts first load, excepted); the predictors read the wheels'
+    // contact velocities, not Q's sideslip, and must agree.
+    use twmr_sim::metrics::Metrics;
+    use twmr_sim::sim::Simulation;
+    let scene = common::scene("scenes/tight_turn.toml", &["analytic.enabled=true"]);
+    let model = common::robot(&scene);
+    let mut sim = Simulation::new(&scene, &model, &SurfaceMap::new(&scene.ground));
+    let mut metrics = Metrics::new(scene.physics.dt);
+    let mut alarms = Vec::new();
+    while let Some(s) = sim.step() {
+        let a = s.analytic.expect("analytic models run");
+        if s.t < 0.005 {
+            continue;
+        }
+        metrics.add(&s);
+        for i in 0..2 {
+            assert!(!s.slipping[i], "physics slips at {} s", s.t);
+            if a.predicted_slipping[i] || a.no_slip_predicts_slip[i] {
+                alarms.push((s.t, i));
+            }
+        }
+    }
+    assert!(alarms.is_empty(), "false alarms at {alarms:?}");
+    assert_eq!(metrics.slip_time, [0.0, 0.0]);
+}
+
+#[test]
+fn roll_load_transfer_of_the_model_matches_the_physics_in_a_steady_turn() {
+    roll_load_transfer_matches(&["physics.lateral_stiffness_per_load=0"], 0.01);
+    // Compliant tyres (the default) add the sprung mass's outward shift over the contacts.
+    roll_load_transfer_matches(&[], 0.03);
+}
+
+/// The tight turn's roll load transfer N_R − N_L, model (`LoadModel::at` at the measured
+/// u·ω) against physics, within `tolerance` (relative), after 2 s.
+fn roll_load_transfer_matches(overrides: &[&str], tolerance: f64) {
+    use twmr_sim::sim::Simulation;
+    let scene = common::scene("scenes/tight_turn.toml", overrides);
+    let model = common::robot(&scene);
+    let loads = model
+        .load_model(scene.physics.gravity)
+        .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
+    let mut sim = Simulation::new(&scene, &model, &SurfaceMap::new(&scene.ground));
+    let (mut measured, mut predicted, mut n) = (0.0, 0.0, 0.0);
+    while let Some(s) = sim.step() {
+        if s.t < 2.0 {
+            continue;
+        }
+        let m = &s.measurement;
+        measured += m.wheels[0].normal_force - m.wheels[1].normal_force;
+        let l = loads.at(0.0, m.v * m.omega);
+        predicted += l[0] - l[1];
+        n += 1.0;
+    }
+    let (measured, predicted) = (measured / n, predicted / n);
+    assert!(
+        (measured - predicted).abs() / measured < tolerance,
+        "{overrides:?}: N_R − N_L: physics {measured:.3} N, model {predicted:.3} N"
+    );
 }

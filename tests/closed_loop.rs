@@ -88,3 +88,68 @@ fn sliding_mode_law_and_a_100_hz_controller_also_track_the_circle() {
         );
     }
 }
+
+#[test]
+fn com_compensation_removes_the_steady_offset_on_the_circle() {
+    // Started on the 10 m circle: without the COM-offset terms the paper's law holds a steady
+    // offset (measured 27 mm RMS); with them, 1.4 mm.
+    let (_, off) = run(
+        "scenes/circle_on_path.toml",
+        &["controller.com_compensation=false"],
+    );
+    let (_, on) = run("scenes/circle_on_path.toml", &[]);
+    assert!(
+        off.rmse_position > 0.02,
+        "without: {:.4} m",
+        off.rmse_position
+    );
+    assert!(on.rmse_position < 0.003, "with: {:.4} m", on.rmse_position);
+}
+
+#[test]
+fn tight_turn_has_no_sideslip_at_the_default_solver_settings() {
+    // Q creeps sideways over wheels whose contacts stand still when friction is solved only in
+    // Rapier's relax pass (measured w = −0.0064 s · u·ω, 14 mm/s here, and 14 mm RMS of
+    // tracking error); the defaults solve it in the biased pass too.
+    let (status, default) = run("scenes/tight_turn.toml", &[]);
+    assert_eq!(status, Status::Completed);
+    assert!(
+        default.sideslip_ratio.abs() <= 1e-3,
+        "sideslip {:.5} s at the defaults",
+        default.sideslip_ratio
+    );
+    let (_, relax_only) = run(
+        "scenes/tight_turn.toml",
+        &["physics.friction_in_bias_pass=false"],
+    );
+    assert!(
+        relax_only.sideslip_ratio < -0.005,
+        "sideslip {:.5} s with friction in the relax pass only",
+        relax_only.sideslip_ratio
+    );
+    assert!(default.rmse_position < relax_only.rmse_position / 5.0);
+}
+
+#[test]
+fn compliant_tyres_share_the_lateral_force_in_proportion_to_the_load() {
+    // Two rigid contacts on one axle leave the lateral split to the solver (measured: equal,
+    // 0.50, at the old settings; 1.47 — a squeeze — with friction in the biased pass); tyres
+    // of lateral stiffness ∝ N share it ∝ N, as the analytic model assumes.
+    let (_, m) = run("scenes/tight_turn.toml", &[]);
+    assert!(
+        (m.lateral_force_share_right - m.normal_share_right).abs() < 0.05,
+        "right wheel carries {:.3} of the lateral force and {:.3} of the load",
+        m.lateral_force_share_right,
+        m.normal_share_right
+    );
+    let (_, rigid) = run(
+        "scenes/tight_turn.toml",
+        &["physics.lateral_stiffness_per_load=0"],
+    );
+    assert!(
+        (rigid.lateral_force_share_right - rigid.normal_share_right).abs() > 0.2,
+        "rigid axle: {:.3} vs {:.3}",
+        rigid.lateral_force_share_right,
+        rigid.normal_share_right
+    );
+}

@@ -102,8 +102,8 @@ fn robot_at_rest_carries_its_weight_as_statics_predicts() {
     }
 }
 
-/// Equal torques, heading drift and slip ratio over `seconds`; returns (drift °, max |κ|,
-/// distance m, yaw rates and distances sampled every 0.1 s).
+/// Equal torques, heading drift and slip ratio over `seconds`; returns (drift °, max |κ| while
+/// |ω| < 0.1 rad/s, distance m, yaw rates and distances sampled every 0.1 s).
 fn drive(torque: f64, seconds: f64) -> (f64, f64, f64, Vec<(f64, f64)>) {
     let s = scene(&["ground.mu=0.7"]);
     let model = robot(&s);
@@ -116,8 +116,12 @@ fn drive(torque: f64, seconds: f64) -> (f64, f64, f64, Vec<(f64, f64)>) {
     for k in 0..steps {
         world.step([torque, torque]);
         let m = world.measure();
-        for w in &m.wheels {
-            max_kappa = max_kappa.max(w.slip_ratio.abs());
+        // Slip while the perturbation is still small (the closed forms assume rolling); once
+        // the robot spins round, its wheels may well slip.
+        if m.omega.abs() < 0.1 {
+            for w in &m.wheels {
+                max_kappa = max_kappa.max(w.slip_ratio.abs());
+            }
         }
         if k % 100 == 0 {
             trace.push(((m.x - start.x).hypot(m.y - start.y), m.omega));
@@ -324,4 +328,177 @@ fn block_sticks_below_mu_static_and_slides_at_mu_kinetic() {
         "decelerates at {decel:.4} m/s², μ_k g = {:.4}",
         0.4 * g
     );
+}
+
+/// The torque on each wheel, driving backward from rest on flat ground, at which the wheels'
+/// traction reaches μ_s N: with γ̈ = a/R and a = 2τ/(R m_eff), each wheel transmits
+/// F = τ/R − I_w a/R², while the backward acceleration moves (m h + 2 I_w/R) a / |x_c| of
+/// the caster's load onto the axle. Solving F = μ (N₀ + that / 2) for τ.
+fn traction_threshold(model: &twmr_sim::robot::RobotModel, g: f64, mu: f64) -> f64 {
+    let loads = model.load_model(g);
+    let (r, i_w) = (model.wheel_radius(), model.wheels[0].spin_inertia);
+    let m_eff = model.effective_mass();
+    let k = model.mass() * loads.com_height + 2.0 * i_w / r;
+    let n0 = loads.static_loads[0];
+    mu * n0
+        / ((1.0 - 2.0 * i_w / (r * r * m_eff)) / r - mu * k / (r * m_eff * loads.caster_x.abs()))
+}
+
+/// Drives backward from rest under equal torques τ for `seconds`; returns whether a wheel
+/// slipped (|slip velocity| above the threshold while in contact).
+fn slips_under(s: &Scene, model: &twmr_sim::robot::RobotModel, torque: f64, seconds: f64) -> bool {
+    let mut world = new_world(s, model);
+    settle(&mut world, 0.5);
+    let slip = s.physics.slip_criterion();
+    let steps = (seconds / world.dt()).round() as usize;
+    let mut slipped = false;
+    for _ in 0..steps {
+        let applied = world.motor_torque([-torque, -torque]);
+        world.step(applied);
+        let m = world.measure();
+        slipped |= m
+            .wheels
+            .iter()
+            .any(|w| slip.is_slipping(w.in_contact, (w.slip_long, w.slip_lat)));
+    }
+    slipped
+}
+
+#[test]
+fn traction_threshold_is_located_within_3_percent() {
+    // Driving backward on μ = 0.1 (measured by the review: τ_crit = 0.293 N·m = 1.15 μNR,
+    // spin-up and load transfer included).
+    let s = scene(&["ground.mu=0.1"]);
+    let model = robot(&s);
+    let tau = traction_threshold(&model, s.physics.gravity, 0.1);
+    let mu_n_r = 0.1 * model.static_normal_loads(s.physics.gravity)[0] * model.wheel_radius();
+    assert!(
+        (tau / mu_n_r - 1.15).abs() < 0.01,
+        "τ_crit = {tau:.4} N·m = {:.3} μNR",
+        tau / mu_n_r
+    );
+    assert!(
+        !slips_under(&s, &model, 0.97 * tau, 1.0),
+        "slips at 0.97 τ_crit"
+    );
+    assert!(
+        slips_under(&s, &model, 1.03 * tau, 1.0),
+        "no slip at 1.03 τ_crit"
+    );
+}
+
+#[test]
+fn static_friction_holds_a_rolling_wheel_between_mu_kinetic_and_mu_static() {
+    // μ_s = 0.6, μ_k = 0.3: a traction of 0.45 N per unit N is more than sliding friction
+    // could give but within the static cone, so the rolling wheels stick.
+    let s = scene(&["ground.mu=0.6", "ground.mu_kinetic=0.3"]);
+    let model = robot(&s);
+    let tau = traction_threshold(&model, s.physics.gravity, 0.45);
+    assert!(!slips_under(&s, &model, tau, 1.0), "slipped at F = 0.45 N");
+    // Above μ_s they slip.
+    let tau = traction_threshold(&model, s.physics.gravity, 0.63);
+    assert!(slips_under(&s, &model, tau, 1.0), "held at F = 0.63 N");
+}
+
+#[test]
+fn slip_ratio_is_plus_one_spinning_in_place_and_minus_one_locked() {
+    // Spinning in place on a frictionless floor: s_x = Rγ̇, u = 0 → κ = +1 (measured 0.998: the
+    // soft contact sinks δ ≈ 0.3 mm, and slip is measured at the midpoint, R − δ/2 from the
+    // centre).
+    let s = scene(&["ground.mu=0.0"]);
+    let model = robot(&s);
+    let mut world = new_world(&s, &model);
+    settle(&mut world, 0.2);
+    for _ in 0..200 {
+        let applied = world.motor_torque([0.2, 0.2]);
+        world.step(applied);
+    }
+    for w in &world.measure().wheels {
+        assert!(
+            w.slip_ratio > 0.995,
+            "spinning in place: κ = {}",
+            w.slip_ratio
+        );
+    }
+    // Locked (a stiff brake holding γ̇ = 0) while the robot slides forward on ice:
+    // s_x = −u_i → κ = −1.
+    let s = scene(&["ground.mu=0.01", "initial.v=0.5"]);
+    let mut world = new_world(&s, &model);
+    for _ in 0..300 {
+        let m = world.measure();
+        // −I_w γ̇ / dt × 0.8: stops the spin within a few steps without overshoot.
+        let brake = m
+            .wheels
+            .map(|w| -0.8 * model.wheels[0].spin_inertia / s.physics.dt * w.spin_rate);
+        world.step(brake);
+    }
+    let m = world.measure();
+    assert!(m.v > 0.1, "still sliding: u = {:.3} m/s", m.v);
+    for w in &m.wheels {
+        assert!(w.slip_ratio < -0.99, "locked wheel: κ = {}", w.slip_ratio);
+    }
+}
+
+#[test]
+fn load_transfer_of_the_model_matches_the_physics_under_acceleration() {
+    // Constant backward acceleration under equal torques (no slip at μ = 0.7): the caster,
+    // behind the axle, loses (m h + 2 I_w/R) a / |x_c| of its load to the wheels.
+    let s = scene(&["ground.mu=0.7"]);
+    let model = robot(&s);
+    let loads = model.load_model(s.physics.gravity);
+    let mut world = new_world(&s, &model);
+    settle(&mut world, 0.5);
+    let (mut caster, mut n, mut v0, mut v1) = (0.0, 0.0, 0.0, 0.0);
+    for k in 0..600 {
+        let applied = world.motor_torque([-1.0, -1.0]);
+        world.step(applied);
+        let m = world.measure();
+        if k == 200 {
+            v0 = m.v;
+        }
+        if k > 200 {
+            caster += m.caster_normal_force;
+            n += 1.0;
+            v1 = m.v;
+        }
+    }
+    let a_x = (v1 - v0) / ((n - 1.0) * world.dt());
+    let measured = caster / n;
+    let model_load = loads.at(a_x, 0.0)[2];
+    assert!(a_x < -2.0, "accelerated at {a_x:.3} m/s²");
+    assert!(
+        (measured - model_load).abs() / measured < 0.01,
+        "caster load at {a_x:.3} m/s²: physics {measured:.3} N, model {model_load:.3} N (static {:.3} N)",
+        loads.static_loads[2]
+    );
+}
+
+#[test]
+fn braking_tips_the_robot_near_the_corrected_threshold() {
+    // The caster behind the axle unloads at a_tip = N_c0 |x_c| / (m h + 2 I_w/R) of braking
+    // (≈ 4.37 m/s² for robots/twmr.urdf). Rolling forward at 1 m/s, equal braking torques
+    // giving 0.9 a_tip keep the caster down; 1.1 a_tip lift it.
+    let s = scene(&["ground.mu=0.9", "initial.v=1.0"]);
+    let model = robot(&s);
+    let loads = model.load_model(s.physics.gravity);
+    let k =
+        model.mass() * loads.com_height + 2.0 * model.wheels[0].spin_inertia / model.wheel_radius();
+    let a_tip = loads.static_loads[2] * loads.caster_x.abs() / k;
+    assert!((a_tip - 4.37).abs() < 0.05, "a_tip = {a_tip:.3} m/s²");
+    assert!(loads.at(-a_tip, 0.0)[2].abs() < 1e-9);
+    let torque = |a: f64| -a * model.wheel_radius() * model.effective_mass() / 2.0;
+    let max_tilt = |a: f64| {
+        let mut world = new_world(&s, &model);
+        let mut tilt: f64 = 0.0;
+        for _ in 0..150 {
+            let applied = world.motor_torque([torque(a); 2]);
+            world.step(applied);
+            tilt = tilt.max(world.measure().tilt);
+        }
+        tilt.to_degrees()
+    };
+    let below = max_tilt(0.9 * a_tip);
+    let above = max_tilt(1.1 * a_tip);
+    assert!(below < 1.0, "tilted {below:.2}° braking at 0.9 a_tip");
+    assert!(above > 3.0, "tilted only {above:.2}° braking at 1.1 a_tip");
 }

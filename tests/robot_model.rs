@@ -128,10 +128,12 @@ fn another_urdf_loads_and_drives() {
 
 #[test]
 fn load_transfer_balances_the_accelerating_robot() {
-    // Independent of the pitch and roll formulas of `LoadModel::at`: the three contact loads of
-    // the rigid robot with the d'Alembert force −m·a at its COM (height h above the ground)
-    // solve ΣN = m g, Σ N_i x_i = m (g x_c − h a_x), Σ N_i y_i = m (g y_c − h a_y) (moments
-    // about axes on the ground, chassis frame).
+    // Independent of the pitch and roll formulas of `LoadModel::at`: the three contact loads
+    // balance gravity, the d'Alembert force −m·a at the COM (height h above the ground) and the
+    // rate of change of the wheels' spin angular momentum L = 2 I_w (u/R) ŷ — about ŷ,
+    // 2 I_w a_x/R as they spin up; about x̂, the gyroscopic ω × L = −2 I_w u ω/R with
+    // a_y = u ω. Moments about axes on the ground, chassis frame: ΣN = m g,
+    // Σ N_i x_i = m (g x_c − h a_x) − 2 I_w a_x/R, Σ N_i y_i = m (g y_c − h a_y) − 2 I_w a_y/R.
     let (scene, model) = common::setup(&[]);
     let g = scene.physics.gravity;
     let loads = model.load_model(g);
@@ -139,6 +141,7 @@ fn load_transfer_balances_the_accelerating_robot() {
     let com = model.com_in_chassis();
     let ground_z = model.wheels[0].centre_in_chassis.z - model.wheels[0].radius;
     let h = com.z - ground_z;
+    let spin = 2.0 * model.wheels[0].spin_inertia / model.wheels[0].radius;
     let p = [
         model.wheels[0].centre_in_chassis,
         model.wheels[1].centre_in_chassis,
@@ -148,7 +151,11 @@ fn load_transfer_balances_the_accelerating_robot() {
         1.0, 1.0, 1.0, p[0].x, p[1].x, p[2].x, p[0].y, p[1].y, p[2].y,
     );
     for (a_x, a_y) in [(0.0, 0.0), (1.0, 0.0), (-2.0, 0.0), (0.0, 2.0), (0.5, -1.5)] {
-        let b = nalgebra::Vector3::new(m * g, m * (g * com.x - h * a_x), m * (g * com.y - h * a_y));
+        let b = nalgebra::Vector3::new(
+            m * g,
+            m * (g * com.x - h * a_x) - spin * a_x,
+            m * (g * com.y - h * a_y) - spin * a_y,
+        );
         let expected = a.lu().solve(&b).unwrap();
         let got = loads.at(a_x, a_y);
         for i in 0..3 {

@@ -1,6 +1,6 @@
 //! The analytic models run in lockstep with the physics, fed the same torques:
 //!
-//! - the twin: the slip model integrated open loop from the physics' initial state;
+//! - the twin: the slip model integrated open loop from the scene's initial state;
 //! - the slip predictor: the slip model re-synchronised to the measured physics state every
 //!   step, predicting the next step's slip;
 //! - the no-slip predictor: the traction the rolling model needs (its constraint forces,
@@ -12,6 +12,7 @@ use nalgebra::{Vector2, Vector5};
 use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
 use crate::control::limiter::{WheelParams, paper_limit};
+use crate::initial::InitialState;
 use crate::measurement::Measurement;
 use crate::normal_force::NormalForces;
 use crate::robot::{LoadModel, RobotModel, WheelModel};
@@ -63,12 +64,15 @@ pub struct AnalyticModels {
     predictor_normals: NormalForces,
     slip: SlipCriterion,
     wheels: [WheelModel; 2],
-    twin: Option<State>,
+    twin: State,
     twin_accel: (f64, f64),
     pending: Option<(State, [Vector2<f64>; 2])>,
 }
 
-/// The planar state the physics measured, in the analytic models' coordinates.
+/// The planar state the physics measured, in the analytic models' coordinates. Its lateral
+/// velocity w is the wheels' measured contact slip s_y (their mean), not Q's: in the planar
+/// model both are the same, but Rapier lets the chassis creep sideways over wheels whose
+/// contacts stand still (the sideslip artefact), and the predictor must not read that as slip.
 pub fn measured_state(m: &Measurement) -> State {
     State {
         x: m.x,
@@ -76,7 +80,7 @@ pub fn measured_state(m: &Measurement) -> State {
         theta: m.theta,
         velocity: Vector5::new(
             m.v,
-            m.lateral,
+            (m.wheels[0].slip_lat + m.wheels[1].slip_lat) / 2.0,
             m.omega,
             m.wheels[0].spin_rate,
             m.wheels[1].spin_rate,
@@ -85,26 +89,35 @@ pub fn measured_state(m: &Measurement) -> State {
 }
 
 impl AnalyticModels {
-    /// The analytic side for `robot` on `surface` under gravity g (m/s²): the predictor takes
-    /// its normal loads as `params.normal_force` says (`paper_normal_force` N for "paper");
-    /// slip is what `slip` says.
+    /// The analytic side for `robot` with normal loads `loads` on `surface`, the twin starting
+    /// at `initial` rolling without slip: the predictor takes its normal loads as
+    /// `params.normal_force` says (`paper_normal_force` N for "paper"); slip is what `slip`
+    /// says.
     pub fn new(
         robot: &RobotModel,
         surface: &SurfaceMap,
-        gravity: f64,
+        loads: LoadModel,
+        initial: &InitialState,
         params: &AnalyticParams,
         paper_normal_force: f64,
         slip: SlipCriterion,
     ) -> Self {
-        let loads = robot.load_model(gravity);
+        let planar = Params::new(robot);
+        let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
+        let start = State {
+            x: initial.x,
+            y: initial.y,
+            theta: initial.theta,
+            velocity: Vector5::new(initial.v, 0.0, initial.omega, spin[0], spin[1]),
+        };
         AnalyticModels {
-            model: SlipModel::new(Params::new(robot)),
+            model: SlipModel::new(planar),
             surface: surface.clone(),
             loads,
             predictor_normals: NormalForces::new(params.normal_force, paper_normal_force, loads),
             slip,
             wheels: robot.wheels.clone(),
-            twin: None,
+            twin: start,
             twin_accel: (0.0, 0.0),
             pending: None,
         }
@@ -127,7 +140,7 @@ impl AnalyticModels {
         let p = *self.model.params();
         let slip = self.slip;
         let measured = measured_state(m);
-        let twin = *self.twin.get_or_insert(measured);
+        let twin = self.twin;
         let motor =
             |s: &State| [0, 1].map(|i| self.wheels[i].motor_torque(command[i], s.velocity[3 + i]));
         let torque = motor(&twin);
@@ -194,7 +207,7 @@ impl AnalyticModels {
             du - r_now * (v1[1] + d * r_now),
             dw + d * dr + r_now * v1[0],
         );
-        self.twin = Some(twin_step.state);
+        self.twin = twin_step.state;
         sample
     }
 }

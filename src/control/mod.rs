@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::measurement::Measurement;
 use crate::normal_force::NormalForces;
 use crate::param::{self, ParamError};
-use crate::robot::{RobotModel, Side};
+use crate::robot::{LoadModel, RobotModel, Side};
 use crate::trajectory::Reference;
 use backstepping::{CommandLimits, CommandShaper, Gains, TrackingError, VelocityCommand};
 use limiter::{LimiterMode, LimiterParams, TorqueBounds, WheelLimitInput, WheelParams};
@@ -120,13 +120,13 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// The controller for `model` with `params` and `limiter`, under gravity g (m/s², for the
-    /// static loads), updated every `dt` seconds.
+    /// The controller for `model` with `params` and `limiter`, its normal loads from `loads`,
+    /// updated every `dt` seconds.
     pub fn new(
         model: &RobotModel,
         params: &ControllerParams,
         limiter: &LimiterParams,
-        gravity: f64,
+        loads: LoadModel,
         dt: f64,
     ) -> Self {
         Controller {
@@ -148,7 +148,7 @@ impl Controller {
             normal_forces: NormalForces::new(
                 limiter.normal_force,
                 limiter.paper_normal_force,
-                model.load_model(gravity),
+                loads,
             ),
             assumed_mu: limiter.mu,
             wheels: model.wheels.each_ref().map(WheelParams::from),

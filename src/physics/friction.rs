@@ -9,12 +9,23 @@ use crate::surface::SurfaceMap;
 /// μ_k (m/s). Drake's stiction tolerance.
 pub const STICTION_SPEED: f64 = 1e-3;
 
+/// Slip speed of a wheel contact above which, with `physics.coulomb_sliding`, its sliding
+/// friction is applied by the simulator rather than solved by Rapier (m/s).
+///
+/// NOTE: measured on this robot (DESIGN.md): at 2 cm/s the hand-off does not chatter; at
+/// 5 mm/s one step's force can reverse the slip and it does.
+pub const SLIDE_SPEED: f64 = 0.02;
+
 /// Each ground contact manifold gets the μ of the map at its contact point, times the robot
 /// collider's own factor (its `friction`): μ_s while the contact sticks (tangential speed below
 /// [`STICTION_SPEED`] at the start of the step), μ_k while it slides.
 pub(super) struct SurfaceFriction {
     pub(super) ground: ColliderHandle,
     pub(super) surface: SurfaceMap,
+    /// The wheels' colliders, `[right, left]`.
+    pub(super) wheels: [ColliderHandle; 2],
+    /// Wheels whose sliding friction the simulator applies this step: Rapier gives them μ = 0.
+    pub(super) sliding: [bool; 2],
 }
 
 impl PhysicsHooks for SurfaceFriction {
@@ -28,9 +39,14 @@ impl PhysicsHooks for SurfaceFriction {
         };
         let factor = context.colliders.get(other).map_or(1.0, |c| c.friction());
         let body_velocity = other_body.and_then(|h| context.bodies.get(h));
+        let applied_by_us = (0..2).any(|i| self.sliding[i] && self.wheels[i] == other);
         let Some(manifold) = context.rigid_mut() else {
             return;
         };
+        if applied_by_us {
+            *manifold.friction = 0.0;
+            return;
+        }
         let n = manifold.solver_contacts.len();
         if n == 0 {
             return;

@@ -48,6 +48,24 @@ impl World {
         (force, touching)
     }
 
+    /// Where wheel `i` touches flat ground (top face at z = 0): below the wheel centre.
+    ///
+    /// NOTE: contacts are soft, so a loaded wheel sinks δ ≈ 0.3 mm into the ground; the solver
+    /// holds the midpoint of the two surfaces' points still, δ/2 below the surface. Measuring
+    /// slip at the wheel's deepest point (or at the surface) instead reads a false κ ≈ ±0.2 % in
+    /// pure rolling.
+    pub(super) fn contact_point(&self, i: usize) -> Vec3 {
+        let w = &self.wheels[i];
+        let centre = self.physics.bodies[w.body].translation();
+        let bottom = centre.z - w.radius as f32;
+        let contact_z = if bottom < GROUND_TOP {
+            (bottom + GROUND_TOP) / 2.0
+        } else {
+            bottom
+        };
+        Vec3::new(centre.x, centre.y, contact_z)
+    }
+
     /// Measures the robot: pose and velocity of Q, wheel spin, contact forces and slip.
     pub fn measure(&self) -> Measurement {
         let bodies = &self.physics.bodies;
@@ -65,26 +83,16 @@ impl World {
         let mut wheels = [WheelMeasurement::default(); 2];
         for (i, w) in self.wheels.iter().enumerate() {
             let body = &bodies[w.body];
-            let centre = body.translation();
             let axis = body.rotation() * w.drive_axis_in_body;
             let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
-            // Flat ground (top face at z = 0): the contact point lies below the wheel centre.
-            // NOTE: contacts are soft, so a loaded wheel sinks δ ≈ 0.3 mm into the ground; the
-            // solver holds the midpoint of the two surfaces' points still, δ/2 below the
-            // surface. Measuring slip at the wheel's deepest point (or at the surface) instead
-            // reads a false κ ≈ ±0.2 % in pure rolling.
-            let bottom = centre.z - w.radius as f32;
-            let contact_z = if bottom < GROUND_TOP {
-                (bottom + GROUND_TOP) / 2.0
-            } else {
-                bottom
-            };
-            let contact = Vec3::new(centre.x, centre.y, contact_z);
+            let contact = self.contact_point(i);
             let v_c = body.velocity_at_point(contact);
             let slip_long = -(v_c.dot(heading)) as f64;
             let slip_lat = v_c.dot(axle) as f64;
             let ground_speed = body.linvel().dot(heading) as f64;
             let (force, touching) = self.ground_contact_force(w.collider);
+            // Sliding friction the simulator applied itself (`physics.coulomb_sliding`).
+            let force = force + self.applied_friction[i];
             wheels[i] = WheelMeasurement {
                 spin_rate: spin,
                 ground_speed,

@@ -11,6 +11,7 @@ mod measure;
 mod params;
 mod world;
 
-pub use friction::STICTION_SPEED;
-pub use params::{InitialState, PhysicsParams};
+pub use crate::initial::InitialState;
+pub use friction::{SLIDE_SPEED, STICTION_SPEED};
+pub use params::PhysicsParams;
 pub use world::World;

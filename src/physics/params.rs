@@ -18,6 +18,20 @@ pub struct PhysicsParams {
     /// axle joints ratchet up an internal lateral squeeze (measured at rest with 4 substeps:
     /// ±15 N per wheel at warmstart 1, ±0.04 N at 0, against μN = 28 N).
     pub warmstart: f64,
+    /// Solve friction in the solver's biased (position-correcting) pass too, not only in its
+    /// relax pass (Rapier's `friction_in_bias_pass`).
+    pub friction_in_bias_pass: bool,
+    /// Sliding wheel contacts get Coulomb's friction, μ_k N along −(slip velocity), applied by
+    /// the simulator, instead of Rapier's (which clips the stick impulse −K⁻¹Δv to the cone and
+    /// so points it off the slip by 5–13° under combined slip: a wheel's effective mass is
+    /// ≈ 19:1 anisotropic). Below [`crate::physics::SLIDE_SPEED`] Rapier's contact holds.
+    pub coulomb_sliding: bool,
+    /// Lateral stiffness of each wheel per unit of its normal load (1/m): the wheel may move
+    /// along its axle on a spring of stiffness k = this × N (N of the last step), as a
+    /// compliant tyre's lateral force grows with load. Two rigid contacts on one axle share a
+    /// lateral force in a proportion the solver picks (statically indeterminate); springs
+    /// ∝ N share it ∝ N, as the analytic model assumes. 0: a rigid axle (a revolute joint).
+    pub lateral_stiffness_per_load: f64,
     /// Gravitational acceleration (m/s², pointing down −z).
     pub gravity: f64,
     /// Roll or pitch of the chassis beyond which the robot has tipped over (deg).
@@ -34,6 +48,9 @@ impl Default for PhysicsParams {
             dt: 0.001,
             substeps: 4,
             warmstart: 0.0,
+            friction_in_bias_pass: true,
+            coulomb_sliding: true,
+            lateral_stiffness_per_load: 100.0,
             gravity: 9.81,
             tip_angle_deg: 30.0,
             lift_off_time: 0.5,
@@ -68,6 +85,11 @@ impl PhysicsParams {
             ));
         }
         param::positive("gravity", self.gravity, "(m/s²)")?;
+        param::non_negative(
+            "lateral_stiffness_per_load",
+            self.lateral_stiffness_per_load,
+            "(1/m)",
+        )?;
         if !(0.0..=1.0).contains(&self.warmstart) {
             return Err(ParamError::new(
                 "warmstart",
@@ -82,37 +104,5 @@ impl PhysicsParams {
     /// What counts as slip in this run.
     pub fn slip_criterion(&self) -> SlipCriterion {
         SlipCriterion::new(self.slip_threshold)
-    }
-}
-
-/// Initial pose and velocity of Q (`[initial]`); the wheels start rolling without slip.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct InitialState {
-    /// m.
-    pub x: f64,
-    /// m.
-    pub y: f64,
-    /// Heading (rad).
-    pub theta: f64,
-    /// Forward speed (m/s).
-    pub v: f64,
-    /// Yaw rate (rad/s).
-    pub omega: f64,
-}
-
-impl InitialState {
-    /// Every value finite; keys relative to `[initial]`.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        for (k, v) in [
-            ("x", self.x),
-            ("y", self.y),
-            ("theta", self.theta),
-            ("v", self.v),
-            ("omega", self.omega),
-        ] {
-            param::finite(k, v)?;
-        }
-        Ok(())
     }
 }

@@ -6,7 +6,8 @@ use rapier3d::prelude::*;
 
 use super::convert::{from_pose, to_pose, to_vec3};
 use super::friction::SurfaceFriction;
-use super::params::{InitialState, PhysicsParams};
+use super::params::PhysicsParams;
+use crate::initial::InitialState;
 use crate::robot::{CHASSIS, RobotModel, RobotSpec, Shape, WheelModel, WheelShape};
 use crate::sample::BodyPoses;
 use crate::slip::SlipCriterion;
@@ -17,6 +18,7 @@ pub(super) const GROUND_TOP: f32 = 0.0;
 
 pub(super) struct WheelHandles {
     pub(super) body: RigidBodyHandle,
+    pub(super) joint: ImpulseJointHandle,
     pub(super) collider: ColliderHandle,
     pub(super) drive_axis_in_body: Vec3,
     pub(super) radius: f64,
@@ -34,6 +36,12 @@ pub struct World {
     pub(super) q_in_chassis: Vec3,
     pub(super) forward_in_chassis: Vec3,
     pub(super) slip: SlipCriterion,
+    /// Apply sliding friction ourselves (`physics.coulomb_sliding`).
+    coulomb_sliding: bool,
+    /// Lateral wheel stiffness per unit load (1/m); 0 for rigid axles.
+    lateral_stiffness_per_load: f64,
+    /// The sliding friction applied to each wheel over the last step (world, N).
+    pub(super) applied_friction: [Vec3; 2],
     dt: f64,
     steps: u64,
 }
@@ -105,16 +113,25 @@ impl World {
         // `Simplified` model solves one per manifold and reports none).
         integration.friction_model = FrictionModel::Coulomb;
         integration.warmstart_coefficient = params.warmstart as f32;
+        integration.friction_in_bias_pass = params.friction_in_bias_pass;
 
         let ground = insert_ground(&mut physics, surface);
         let bodies = insert_bodies(&mut physics, model, initial);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
-        insert_wheel_joints(&mut physics, model, &bodies);
+        // NOTE: Rapier folds the additional mass properties into a body (its world COM) only
+        // at the first step; until then the COM is the body origin and the first measurement
+        // reads a false lateral velocity of ω·x_COM (−0.081 m/s in the tight turn).
+        for h in &bodies {
+            let physics = &mut physics;
+            physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
+        }
+        let joints = insert_wheel_joints(&mut physics, model, &bodies, params);
 
         let wheel_handles = |side: usize| {
             let w = &model.wheels[side];
             WheelHandles {
                 body: bodies[w.body],
+                joint: joints[side],
                 collider: colliders.wheels[side],
                 drive_axis_in_body: to_vec3(&w.drive_axis_in_body),
                 radius: w.radius,
@@ -128,7 +145,12 @@ impl World {
             friction_map: SurfaceFriction {
                 ground,
                 surface: surface.clone(),
+                wheels: colliders.wheels,
+                sliding: [false; 2],
             },
+            coulomb_sliding: params.coulomb_sliding,
+            lateral_stiffness_per_load: params.lateral_stiffness_per_load,
+            applied_friction: [Vec3::ZERO; 2],
             bodies,
             caster_colliders: colliders.caster,
             q_in_chassis: to_vec3(&model.q_in_chassis),
@@ -177,7 +199,84 @@ impl World {
             wheel.add_torque(t, true);
             bodies[self.chassis].add_torque(-t, true);
         }
+        if self.coulomb_sliding {
+            self.apply_sliding_friction();
+        }
+        if self.lateral_stiffness_per_load > 0.0 {
+            self.update_lateral_springs();
+        }
         self.step_raw();
+    }
+
+    /// Each wheel's lateral spring to the load it carries now: k = (stiffness per load) × N,
+    /// critically damped on the wheel's mass.
+    fn update_lateral_springs(&mut self) {
+        for i in 0..2 {
+            let normal = (self.ground_contact_force(self.wheels[i].collider).0.z as f64).max(0.0);
+            let (k, c) = lateral_spring(
+                self.lateral_stiffness_per_load,
+                normal,
+                self.wheels[i].motor.mass,
+            );
+            if let Some(joint) = self
+                .physics
+                .impulse_joints
+                .get_mut(self.wheels[i].joint, false)
+            {
+                joint
+                    .data
+                    .set_motor_position(JointAxis::LinX, 0.0, k as f32, c as f32);
+            }
+        }
+    }
+
+    /// Coulomb's sliding friction on each wheel whose contact slides faster than
+    /// [`super::SLIDE_SPEED`] at the start of the step: μ_k N (N of the last step) along
+    /// −(the contact's tangential velocity), at the contact point; the contact hook gives
+    /// Rapier's contact μ = 0 for that step.
+    fn apply_sliding_friction(&mut self) {
+        for i in 0..2 {
+            let (collider, body) = (self.wheels[i].collider, self.wheels[i].body);
+            let contact = self.contact_point(i);
+            let v = self.physics.bodies[body].velocity_at_point(contact);
+            let tangential = Vec3::new(v.x, v.y, 0.0);
+            let speed = tangential.length();
+            let normal = if speed as f64 > super::SLIDE_SPEED {
+                self.ground_contact_force(collider).0.z
+            } else {
+                0.0
+            };
+            let sliding = normal > 0.0;
+            let force = if sliding {
+                let friction = self
+                    .friction_map
+                    .surface
+                    .friction_at(contact.x as f64, contact.y as f64);
+                tangential * (-(friction.mu_kinetic as f32) * normal / speed)
+            } else {
+                Vec3::ZERO
+            };
+            let wheel = &mut self.physics.bodies[body];
+            wheel.reset_forces(false);
+            if sliding {
+                wheel.add_force_at_point(force, contact, true);
+            }
+            self.friction_map.sliding[i] = sliding;
+            self.applied_friction[i] = force;
+        }
+        // The contact hook runs only while it has work: a friction map, or a sliding wheel
+        // (Rapier's narrow phase never recycles the contacts of a hooked pair).
+        let hooked = !self.friction_map.surface.is_uniform_coulomb()
+            || self.friction_map.sliding.iter().any(|s| *s);
+        let hooks = if hooked {
+            ActiveHooks::MODIFY_SOLVER_CONTACTS
+        } else {
+            ActiveHooks::empty()
+        };
+        let ground = &mut self.physics.colliders[self.friction_map.ground];
+        if ground.active_hooks() != hooks {
+            ground.set_active_hooks(hooks);
+        }
     }
 
     /// Advances one step with no change to the applied torques (for benchmarks).
@@ -331,17 +430,55 @@ fn insert_colliders(
     }
 }
 
-/// Wheel joints: revolute about the spin axis, no contacts between wheel and chassis.
-fn insert_wheel_joints(physics: &mut PhysicsWorld, model: &RobotModel, bodies: &[RigidBodyHandle]) {
-    for w in &model.wheels {
+/// Spring and damper (N/m, N·s/m) of a wheel's lateral compliance under normal load `normal`:
+/// k = stiffness per load × N, critically damped on the wheel mass `mass`. A floor of 1 N keeps
+/// an unloaded wheel on its axle.
+fn lateral_spring(per_load: f64, normal: f64, mass: f64) -> (f64, f64) {
+    let k = per_load * normal.max(1.0);
+    (k, 2.0 * (k * mass).sqrt())
+}
+
+/// Wheel joints, no contacts between wheel and chassis: revolute about the spin axis; with a
+/// lateral stiffness, the wheel may also slide along its axle on a spring (a compliant tyre).
+fn insert_wheel_joints(
+    physics: &mut PhysicsWorld,
+    model: &RobotModel,
+    bodies: &[RigidBodyHandle],
+    params: &PhysicsParams,
+) -> [ImpulseJointHandle; 2] {
+    let statics = model.static_normal_loads(params.gravity);
+    let mut handles = Vec::new();
+    for (side, w) in model.wheels.iter().enumerate() {
         let parent_pose = model.bodies[CHASSIS].pose_in_chassis;
         let anchor_in_chassis = parent_pose.inverse() * Point3::from(w.centre_in_chassis);
-        let mut joint = RevoluteJointBuilder::new(to_vec3(&w.drive_axis_in_chassis))
+        let joint: GenericJoint = if params.lateral_stiffness_per_load > 0.0 {
+            // The joint frame's x is the spin axis: spin (ANG_X) and sliding along the axle
+            // (LIN_X, held by the spring motor) are free.
+            let (k, c) = lateral_spring(params.lateral_stiffness_per_load, statics[side], w.mass);
+            GenericJointBuilder::new(
+                JointAxesMask::LIN_Y
+                    | JointAxesMask::LIN_Z
+                    | JointAxesMask::ANG_Y
+                    | JointAxesMask::ANG_Z,
+            )
+            .local_axis1(to_vec3(&w.drive_axis_in_chassis))
+            .local_axis2(to_vec3(&w.drive_axis_in_body))
             .local_anchor1(to_vec3(&anchor_in_chassis.coords))
             .local_anchor2(Vec3::ZERO)
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_position(JointAxis::LinX, 0.0, k as f32, c as f32)
             .contacts_enabled(false)
-            .build();
-        joint.data.set_local_axis2(to_vec3(&w.drive_axis_in_body));
-        physics.insert_impulse_joint(bodies[CHASSIS], bodies[w.body], joint);
+            .build()
+        } else {
+            let mut joint = RevoluteJointBuilder::new(to_vec3(&w.drive_axis_in_chassis))
+                .local_anchor1(to_vec3(&anchor_in_chassis.coords))
+                .local_anchor2(Vec3::ZERO)
+                .contacts_enabled(false)
+                .build();
+            joint.data.set_local_axis2(to_vec3(&w.drive_axis_in_body));
+            joint.into()
+        };
+        handles.push(physics.insert_impulse_joint(bodies[CHASSIS], bodies[w.body], joint));
     }
+    [handles[0], handles[1]]
 }

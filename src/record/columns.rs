@@ -225,6 +225,27 @@ fn robot_specs() -> Vec<Spec> {
             "caster contact normal force",
             R(|s| s.measurement.caster_normal_force),
         ),
+        (
+            "sideslip_ratio",
+            "s",
+            Some("artefacts"),
+            "w/(u·ω) of Q while turning without slip (NaN otherwise)",
+            R(|s| s.artefacts.sideslip_ratio),
+        ),
+        (
+            "lateral_force_share_right",
+            "1",
+            Some("artefacts"),
+            "right wheel's share of the lateral friction force",
+            R(|s| s.artefacts.lateral_force_share_right),
+        ),
+        (
+            "normal_share_right",
+            "1",
+            Some("artefacts"),
+            "right wheel's share of the normal load",
+            R(|s| s.artefacts.normal_share_right),
+        ),
     ]
 }
 
@@ -330,11 +351,25 @@ fn wheel_specs() -> Vec<Spec> {
             W(|s, i| f64::from(u8::from(s.slipping[i]))),
         ),
         (
+            "friction_saturated",
+            "1",
+            None,
+            "1 if in contact and |F_t| ≥ 0.99 μ N",
+            W(|s, i| f64::from(u8::from(s.friction_saturated[i]))),
+        ),
+        (
             "surface_mu",
             "1",
             None,
             "μ under the wheel",
             W(|s, i| s.measurement.wheels[i].surface_mu),
+        ),
+        (
+            "friction_direction_error",
+            "rad",
+            Some("artefacts"),
+            "angle of the friction force from −(slip velocity) while sliding (NaN otherwise)",
+            W(|s, i| s.artefacts.friction_direction_error[i]),
         ),
     ]
 }

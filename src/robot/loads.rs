@@ -16,25 +16,50 @@ pub struct LoadModel {
     pub half_track: f64,
     /// Caster contact x relative to Q along the heading (m, negative behind the axle).
     pub caster_x: f64,
+    /// Spin inertia of one wheel I_w (kg·m²), the mean of the two.
+    pub wheel_spin_inertia: f64,
+    /// Wheel radius R (m).
+    pub wheel_radius: f64,
+    /// Mass carried on the wheels' lateral springs: all but the two wheels (kg).
+    pub sprung_mass: f64,
+    /// Lateral tyre stiffness per unit load c (1/m), 0 for rigid tyres
+    /// (`physics.lateral_stiffness_per_load`).
+    pub lateral_stiffness_per_load: f64,
 }
 
 impl LoadModel {
+    /// The same robot on tyres of lateral stiffness `per_load` × N (1/m; 0: rigid).
+    pub fn with_lateral_compliance(self, per_load: f64) -> Self {
+        LoadModel {
+            lateral_stiffness_per_load: per_load,
+            ..self
+        }
+    }
+
     /// Loads `[right, left, caster]` (N, each ≥ 0) under the body-frame COM acceleration
-    /// (a_x forward, a_y to the left) (m/s²), with the inertial force −m·a at the COM height:
+    /// (a_x forward, a_y to the left) (m/s²): the inertial force −m·a at the COM height h, and
+    /// the rate of change of the wheels' spin angular momentum 2 I_w γ̇ (γ̇ = u/R):
     ///
-    /// - pitch, moments about the axle line: N_c = N_c0 + m a_x h / (−x_c), the load the caster
-    ///   loses moving onto the axle (braking, a_x < 0, unloads a caster behind the axle);
-    /// - roll, moments about the COM: a (N_R − N_L) = m a_y h (turning left, a_y > 0, loads the
-    ///   outer, right wheel).
-    ///
-    /// NOTE: this is the load transfer of a rigid body; the wheels' spin angular momentum adds
-    /// 2 I_w/R to m h in both (DESIGN.md, "Load transfer carries the wheels' spin").
+    /// - pitch, moments about the axle line: N_c |x_c| = N_c0 |x_c| + (m h + 2 I_w/R) a_x, the
+    ///   wheels spinning up add 2 I_w a_x/R (braking, a_x < 0, unloads a caster behind the axle);
+    /// - roll: a (N_R − N_L) = (m h + 2 I_w/R) a_y + m_s g δ, the gyroscopic moment of the
+    ///   spinning wheels turning at ω adding 2 I_w u ω/R with a_y = u ω (turning left loads the
+    ///   outer, right wheel), and compliant tyres letting the sprung mass m_s shift outward by
+    ///   δ = m_s a_y / (c (N_R + N_L)) over the contacts.
     pub fn at(&self, a_x: f64, a_y: f64) -> [f64; 3] {
         let [right, left, caster] = self.static_loads;
-        let (m, h) = (self.mass, self.com_height);
-        let caster_now = (caster + m * a_x * h / (-self.caster_x)).max(0.0);
+        let moment_per_acceleration =
+            self.mass * self.com_height + 2.0 * self.wheel_spin_inertia / self.wheel_radius;
+        let caster_now = (caster + moment_per_acceleration * a_x / (-self.caster_x)).max(0.0);
         let onto_axle = caster - caster_now;
-        let roll = m * a_y * h / self.half_track;
+        let deflection = if self.lateral_stiffness_per_load > 0.0 {
+            self.sprung_mass * a_y / (self.lateral_stiffness_per_load * (right + left))
+        } else {
+            0.0
+        };
+        let gravity = (right + left + caster) / self.mass;
+        let roll = (moment_per_acceleration * a_y + self.sprung_mass * gravity * deflection)
+            / self.half_track;
         [
             (right + (onto_axle + roll) / 2.0).max(0.0),
             (left + (onto_axle - roll) / 2.0).max(0.0),

@@ -342,7 +342,8 @@ impl RobotModel {
         }
     }
 
-    /// Normal loads under acceleration (statics plus load transfer) under gravity g (m/s²).
+    /// Normal loads under acceleration (statics plus load transfer) under gravity g (m/s²), on
+    /// rigid tyres ([`LoadModel::with_lateral_compliance`] for compliant ones).
     pub fn load_model(&self, gravity: f64) -> LoadModel {
         let forward = self.forward_in_chassis.into_inner();
         let d = self.com_offset();
@@ -352,6 +353,10 @@ impl RobotModel {
             com_height: self.q_height() + d.z,
             half_track: self.half_track(),
             caster_x: (self.caster.contact_in_chassis - self.q_in_chassis).dot(&forward),
+            wheel_spin_inertia: (self.wheels[0].spin_inertia + self.wheels[1].spin_inertia) / 2.0,
+            wheel_radius: self.wheel_radius(),
+            sprung_mass: self.mass() - self.wheels.iter().map(|w| w.mass).sum::<f64>(),
+            lateral_stiffness_per_load: 0.0,
         }
     }
 }

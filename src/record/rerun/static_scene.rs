@@ -12,7 +12,7 @@ use crate::robot::{RobotModel, Shape};
 use crate::surface::SurfaceMap;
 
 /// Plots of the recording: (entity under `plots/`, view title).
-pub const PLOTS: [(&str, &str); 9] = [
+pub const PLOTS: [(&str, &str); 10] = [
     ("tracking_error", "Error m"),
     ("heading_error", "θ_e rad"),
     ("linear_velocity", "v m/s"),
@@ -22,6 +22,7 @@ pub const PLOTS: [(&str, &str); 9] = [
     ("friction_force", "Friction N"),
     ("slip_velocity", "Slip m/s"),
     ("slip_ratio", "Slip ratio"),
+    ("artefacts", "Solver artefacts"),
 ];
 
 /// The default layout: the scene and a robot close-up on the left, the plots on the right.
@@ -48,7 +49,7 @@ pub(super) fn blueprint(chassis_entity: &str) -> Blueprint {
             ])
             .with_row_shares([1.3, 1.0])
             .into(),
-            Grid::new(plots).with_grid_columns(3).into(),
+            Grid::new(plots).with_grid_columns(5).into(),
         ])
         .with_column_shares([1.0, 1.4]),
     )

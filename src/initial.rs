@@ -1,0 +1,38 @@
+//! The robot's initial state (`[initial]`): where the physics places the bodies and where the
+//! analytic twin starts.
+
+use serde::{Deserialize, Serialize};
+
+use crate::param::{self, ParamError};
+
+/// Initial pose and velocity of Q (`[initial]`); the wheels start rolling without slip.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialState {
+    /// m.
+    pub x: f64,
+    /// m.
+    pub y: f64,
+    /// Heading (rad).
+    pub theta: f64,
+    /// Forward speed (m/s).
+    pub v: f64,
+    /// Yaw rate (rad/s).
+    pub omega: f64,
+}
+
+impl InitialState {
+    /// Every value finite; keys relative to `[initial]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (k, v) in [
+            ("x", self.x),
+            ("y", self.y),
+            ("theta", self.theta),
+            ("v", self.v),
+            ("omega", self.omega),
+        ] {
+            param::finite(k, v)?;
+        }
+        Ok(())
+    }
+}
