@@ -6,20 +6,20 @@ use common::simulate as run;
 use twmr_sim::sample::Status;
 
 #[test]
-fn tracks_the_circle_within_5_mm_rms_when_started_on_it() {
+fn tracks_the_circle_within_1_mm_rms_when_started_on_it() {
     let (status, m) = run("scenes/circle_on_path.toml", &["ground.mu=0.7"]);
     assert_eq!(status, Status::Completed);
     assert!(m.duration > 62.0, "one lap: {:.2} s", m.duration);
     assert!(
-        m.rmse_position < 0.005,
+        m.rmse_position < 0.001,
         "RMS position error {:.5} m over one lap (max {:.5} m)",
         m.rmse_position,
         m.max_position_error
     );
 }
 
-/// The paper scene converges to within a few mm (measured: 0.8–1.5 mm; without the
-/// COM-offset terms 2.2–2.8 cm).
+/// The paper scene converges to within 1 mm (measured: 0.06–0.17 mm; 0.8–1.5 mm with the
+/// former contact settings; without the COM-offset terms 2.2–2.8 cm).
 fn converges(scene_file: &str) {
     let (status, m) = run(scene_file, &[]);
     assert_eq!(
@@ -29,7 +29,7 @@ fn converges(scene_file: &str) {
         m.duration
     );
     assert!(
-        m.final_position_error < 0.005,
+        m.final_position_error < 0.001,
         "{scene_file}: final position error {:.4} m (RMSE {:.3} m)",
         m.final_position_error,
         m.rmse_position

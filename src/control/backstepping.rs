@@ -84,7 +84,7 @@ pub fn kanayama(gains: &Gains, reference: &Reference, error: &TrackingError) -> 
 pub struct CommandLimits {
     /// |v_d| (m/s).
     pub v_max: f64,
-    /// |v̇_d| (m/s²). This robot tips forward above ≈ 4.6 m/s² of braking.
+    /// |v̇_d| (m/s²). This robot tips forward above ≈ 4.37 m/s² of braking.
     pub a_max: f64,
     /// |ω_d| (rad/s).
     pub omega_max: f64,
@@ -128,7 +128,7 @@ pub struct VelocityCommand {
 
 /// Saturates (v, ω) and rate-limits them, so that the command stays within what the motors and
 /// the tip-over limit allow (a rear caster and a COM behind the axle tip this robot forward
-/// above ≈ 4.7 m/s² of braking).
+/// above ≈ 4.37 m/s² of braking).
 ///
 /// v̇_d and ω̇_d are the slopes the rate limiter applied over the last control period: the
 /// exact derivative of the command the velocity loop receives (piecewise linear in time),

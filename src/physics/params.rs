@@ -14,12 +14,14 @@ pub struct PhysicsParams {
     /// Rapier solver substeps per step (`num_solver_iterations`).
     pub substeps: usize,
     /// Rapier's warm-start coefficient (0..1): how much of the previous step's contact impulses
-    /// seeds the solver. 0 by default: with warm-starting, the two wheels' static friction and the
-    /// axle joints ratchet up an internal lateral squeeze (measured at rest with 4 substeps:
-    /// ±15 N per wheel at warmstart 1, ±0.04 N at 0, against μN = 28 N).
+    /// seeds the solver. 0 by default: with warm-starting and friction in the biased pass, the
+    /// two wheels' static friction and the axle joints ratchet up an internal lateral squeeze
+    /// (measured at rest: ±17.7 N per wheel at warmstart 1, ±0.003 N at 0, against μN = 28 N).
     pub warmstart: f64,
     /// Solve friction in the solver's biased (position-correcting) pass too, not only in its
-    /// relax pass (Rapier's `friction_in_bias_pass`).
+    /// relax pass (Rapier's `friction_in_bias_pass`). On by default: without it the joints'
+    /// position correction rolls each ball wheel sideways under the chassis and Q creeps outward
+    /// in turns at 0.64 % of u·ω (measured in the tight turn; 0.005 % with it).
     pub friction_in_bias_pass: bool,
     /// Sliding wheel contacts get Coulomb's friction, μ_k N along −(slip velocity), applied by
     /// the simulator, instead of Rapier's (which clips the stick impulse −K⁻¹Δv to the cone and

@@ -22,7 +22,9 @@ pub struct RobotSpec {
     /// Collision shape of the wheels in the physics.
     pub wheel_shape: WheelShape,
     /// Caster friction: the caster–ground pair's μ is this factor times the surface μ. 0 by
-    /// default: an ideal swivel caster resists no motion.
+    /// default: an ideal swivel caster resists no motion, while the URDF's caster is a ball
+    /// welded to the chassis, which a factor > 0 drags over the ground (≈ 13.9 N at μ = 0.7)
+    /// and which then damps the yaw mode.
     pub caster_friction: f64,
 }
 

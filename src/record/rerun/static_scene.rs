@@ -49,9 +49,9 @@ pub(super) fn blueprint(chassis_entity: &str) -> Blueprint {
             ])
             .with_row_shares([1.3, 1.0])
             .into(),
-            Grid::new(plots).with_grid_columns(5).into(),
+            Grid::new(plots).with_grid_columns(4).into(),
         ])
-        .with_column_shares([1.0, 1.4]),
+        .with_column_shares([1.0, 1.6]),
     )
     .with_time_panel(TimePanel::new().with_timeline(TIMELINE))
 }
