@@ -11,7 +11,11 @@ use crate::slip::SlipCriterion;
 pub struct PhysicsParams {
     /// Physics step (s).
     pub dt: f64,
-    /// Rapier solver substeps per step (`num_solver_iterations`).
+    /// Rapier solver substeps per step (`num_solver_iterations`). 4 by default, from the
+    /// convergence study in the README: 2 would run the closed loop 1.45× faster (171 k against
+    /// 118 k steps/s) within every artefact target, but damps the yaw mode (its growth rate
+    /// 2.87/m against the closed form's 3.20/m; 3.16/m at 4) and lets a straight run drift
+    /// 0.019° instead of 0.002°.
     pub substeps: usize,
     /// Rapier's warm-start coefficient (0..1): how much of the previous step's contact impulses
     /// seeds the solver. 0 by default: with warm-starting and friction in the biased pass, the
