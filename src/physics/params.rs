@@ -31,6 +31,7 @@ pub struct PhysicsParams {
     /// the simulator, instead of Rapier's (which clips the stick impulse −K⁻¹Δv to the cone and
     /// so points it off the slip by 5–13° under combined slip: a wheel's effective mass is
     /// ≈ 19:1 anisotropic). Below [`crate::physics::SLIDE_SPEED`] Rapier's contact holds.
+    /// Ball wheels only (one contact point); cylinder wheels keep Rapier's friction.
     pub coulomb_sliding: bool,
     /// Lateral stiffness of each wheel per unit of its normal load (1/m): the wheel may move
     /// along its axle on a spring of stiffness k = this × N (N of the last step), as a

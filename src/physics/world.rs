@@ -148,7 +148,9 @@ impl World {
                 wheels: colliders.wheels,
                 sliding: [false; 2],
             },
-            coulomb_sliding: params.coulomb_sliding,
+            // A cylinder touches along a segment, where one force at one point is not the
+            // sliding friction of the patch: Rapier keeps those.
+            coulomb_sliding: params.coulomb_sliding && robot.wheel_shape == WheelShape::Ball,
             lateral_stiffness_per_load: params.lateral_stiffness_per_load,
             applied_friction: [Vec3::ZERO; 2],
             bodies,
