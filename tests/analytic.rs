@@ -223,9 +223,8 @@ fn traction_limit_is_where_the_slip_model_starts_to_slip() {
 
 #[test]
 fn predictors_raise_no_false_alarm_in_the_tight_turn() {
-    // Nothing slips in the tight turn once the robot has landed on its wheels (the first two
-    // steps, while the contacts first load, excepted); the predictors read the wheels'
-    // contact velocities, not Q's sideslip, and must agree.
+    // Nothing slips in the tight turn (the robot settles on its contacts before t = 0); the
+    // predictors read the wheels' contact velocities, not Q's sideslip, and must agree.
     use twmr_sim::metrics::Metrics;
     use twmr_sim::sim::Simulation;
     let scene = common::scene("scenes/tight_turn.toml", &["analytic.enabled=true"]);
@@ -235,9 +234,6 @@ fn predictors_raise_no_false_alarm_in_the_tight_turn() {
     let mut alarms = Vec::new();
     while let Some(s) = sim.step() {
         let a = s.analytic.expect("analytic models run");
-        if s.t < 0.005 {
-            continue;
-        }
         metrics.add(&s);
         for i in 0..2 {
             assert!(!s.slipping[i], "physics slips at {} s", s.t);

@@ -13,6 +13,9 @@ use crate::sample::BodyPoses;
 use crate::slip::SlipCriterion;
 use crate::surface::SurfaceMap;
 
+/// How long the robot settles on its contacts at rest before t = 0 (s).
+const SETTLE_TIME: f64 = 0.2;
+
 /// Height of the ground's top face (m).
 pub(super) const GROUND_TOP: f32 = 0.0;
 
@@ -138,7 +141,7 @@ impl World {
                 motor: w.clone(),
             }
         };
-        World {
+        let mut world = World {
             chassis: bodies[CHASSIS],
             wheels: [wheel_handles(0), wheel_handles(1)],
             physics,
@@ -160,6 +163,36 @@ impl World {
             slip: params.slip_criterion(),
             dt: params.dt,
             steps: 0,
+        };
+        world.settle(SETTLE_TIME);
+        world
+    }
+
+    /// Lets the robot settle on its contacts at rest for `seconds` before t = 0, then gives its
+    /// bodies back their initial velocities.
+    ///
+    /// NOTE: spawned exactly touching the ground, the soft contacts carry no load in the first
+    /// step and the wheels slip for a step or two while they sink δ ≈ 0.3 mm (measured in the
+    /// tight turn: 1 cm/s of slip at t = 1 ms, and a false slip prediction at 2 ms). Settled,
+    /// the first step starts from the static loads.
+    fn settle(&mut self, seconds: f64) {
+        let bodies = &mut self.physics.bodies;
+        let initial: Vec<(Vec3, Vec3)> = self
+            .bodies
+            .iter()
+            .map(|h| (bodies[*h].linvel(), bodies[*h].angvel()))
+            .collect();
+        for h in &self.bodies {
+            bodies[*h].set_linvel(Vec3::ZERO, true);
+            bodies[*h].set_angvel(Vec3::ZERO, true);
+        }
+        for _ in 0..(seconds / self.dt).round() as usize {
+            self.physics.step_with_events(&self.friction_map, &());
+        }
+        let bodies = &mut self.physics.bodies;
+        for (h, (linvel, angvel)) in self.bodies.iter().zip(initial) {
+            bodies[*h].set_linvel(linvel, true);
+            bodies[*h].set_angvel(angvel, true);
         }
     }
 
