@@ -5,6 +5,8 @@
 //! Rapier speaks glam f32; everything leaving this module is nalgebra/f64 or plain `f64`
 //! (`convert`).
 
+mod build;
+mod contact;
 mod convert;
 mod friction;
 mod measure;
