@@ -6,6 +6,11 @@ use std::fmt;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use anyhow::Context;
+
+use crate::experiment::SweepRun;
+use crate::metrics::Metrics;
+use crate::output::PartialFile;
 use crate::physics::World;
 use crate::robot::RobotModel;
 use crate::runner::{RunOptions, run_scene};
@@ -41,6 +46,10 @@ pub struct BenchReport {
     pub recorded: Throughput,
     /// What `twmr run` does: `.rrd` and `.csv`.
     pub everything: Throughput,
+    /// The run's figures of merit (deterministic, unlike the timings).
+    pub metrics: Metrics,
+    /// The physics step (s), to turn steps/s into simulated seconds per second.
+    pub dt: f64,
 }
 
 impl BenchReport {
@@ -144,8 +153,13 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         csv: true,
         ..rrd_only.clone()
     };
+    let mut metrics = None;
     let everything = measure("closed loop + .rrd + .csv (`twmr run`)", repeat, || {
-        run_scene(scene, model, &all, &never, |_| {})?;
+        metrics = Some(
+            run_scene(scene, model, &all, &never, |_| {})?
+                .summary
+                .metrics,
+        );
         Ok(steps)
     })?;
     Ok(BenchReport {
@@ -163,5 +177,70 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         analytic,
         recorded,
         everything,
+        metrics: metrics.expect("measured at least once"),
+        dt: scene.physics.dt,
     })
+}
+
+/// Benchmarks every run of a plan (one after the other: timings need an idle machine) and
+/// writes one row per run to `path`: the varied values, each configuration's steps/s, the
+/// closed loop's real-time factor (simulated s per wall-clock s), and the run's figures of
+/// merit. `on_done` hears how many have finished.
+pub fn bench_table(
+    runs: &[SweepRun],
+    repeat: usize,
+    path: &std::path::Path,
+    mut on_done: impl FnMut(usize),
+) -> anyhow::Result<std::path::PathBuf> {
+    let file = PartialFile::new(path);
+    let mut w = csv::Writer::from_path(file.partial())
+        .with_context(|| format!("cannot create {}", file.partial().display()))?;
+    for (k, run) in runs.iter().enumerate() {
+        let model = crate::runner::load_robot(&run.scene)?;
+        let report = bench(&run.scene, &model, repeat)?;
+        let columns = [
+            ("raw", &report.raw),
+            ("closed_loop", &report.closed_loop),
+            ("closed_loop_analytic", &report.analytic),
+            ("closed_loop_rrd", &report.recorded),
+            ("twmr_run", &report.everything),
+        ];
+        if k == 0 {
+            let mut header: Vec<String> = run.assignments.iter().map(|(k, _)| k.clone()).collect();
+            header.push("name".into());
+            header.extend(columns.iter().map(|(name, _)| format!("{name} [steps/s]")));
+            header.push("closed_loop_rtf [1]".into());
+            header.extend(
+                report
+                    .metrics
+                    .columns()
+                    .into_iter()
+                    .map(|(name, unit, _)| format!("{name} [{unit}]")),
+            );
+            w.write_record(&header)?;
+        }
+        let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
+        row.push(run.scene.name.clone());
+        row.extend(
+            columns
+                .iter()
+                .map(|(_, t)| format!("{:.0}", t.steps_per_second)),
+        );
+        row.push(format!(
+            "{:.2}",
+            report.closed_loop.steps_per_second * report.dt
+        ));
+        row.extend(
+            report
+                .metrics
+                .columns()
+                .into_iter()
+                .map(|(_, _, v)| v.to_string()),
+        );
+        w.write_record(&row)?;
+        on_done(k + 1);
+    }
+    w.flush()?;
+    drop(w);
+    file.commit()
 }

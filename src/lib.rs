@@ -43,5 +43,6 @@ pub mod summary;
 // Scenes, runs and experiments.
 pub mod bench;
 pub mod experiment;
+pub mod plot;
 pub mod runner;
 pub mod scene;

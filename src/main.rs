@@ -95,6 +95,46 @@ enum Command {
         /// Repetitions of each measurement; the best is reported.
         #[arg(long, default_value_t = 3)]
         repeat: usize,
+        /// Measure every combination of varied values (as for `sweep`), one after the other,
+        /// into the table of --csv.
+        #[arg(long = "vary", value_name = "KEY=VALUES", requires = "csv")]
+        variations: Vec<String>,
+        /// With --vary: the table to write (steps/s, real-time factor and figures of merit).
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+    },
+    /// Plot one column of a result table (a sweep's or `bench --csv`'s) against another, one
+    /// line per value of a third, as SVG.
+    Plot {
+        /// The table (CSV with a `name [unit]` header).
+        table: PathBuf,
+        /// Column on the x axis (with or without its ` [unit]`).
+        #[arg(long)]
+        x: String,
+        /// Column on the y axis.
+        #[arg(long)]
+        y: String,
+        /// Column whose values make one line each.
+        #[arg(long)]
+        series: Option<String>,
+        /// Logarithmic x axis.
+        #[arg(long)]
+        log_x: bool,
+        /// Logarithmic y axis.
+        #[arg(long)]
+        log_y: bool,
+        /// Plot |y|.
+        #[arg(long)]
+        abs_y: bool,
+        /// Title.
+        #[arg(long, default_value = "")]
+        title: String,
+        /// An extra labelled point, LABEL=X,Y (repeatable), e.g. another engine's figure.
+        #[arg(long = "point", value_name = "LABEL=X,Y")]
+        points: Vec<String>,
+        /// The SVG to write.
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -154,13 +194,73 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             scene,
             overrides,
             repeat,
+            variations,
+            csv,
         } => {
+            if let Some(csv) = csv {
+                let variations = variations
+                    .iter()
+                    .map(|v| Variation::parse(v))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+                let out = csv.parent().unwrap_or(std::path::Path::new("."));
+                let plan = Sweep::plan(&scene, &overrides, &variations, out)?;
+                let bar = progress_bar(plan.runs.len(), "bench [{bar:30}] {pos}/{len} runs");
+                let table = twmr_sim::bench::bench_table(&plan.runs, repeat, &csv, |n| {
+                    bar.set_position(n as u64)
+                })?;
+                bar.finish_and_clear();
+                eprintln!("wrote {}", table.display());
+                return Ok(ExitCode::SUCCESS);
+            }
             let scene = Scene::load(&scene, &overrides)?;
             let model = load_robot(&scene)?;
             print!("{}", twmr_sim::bench::bench(&scene, &model, repeat)?);
             Ok(ExitCode::SUCCESS)
         }
+        Command::Plot {
+            table,
+            x,
+            y,
+            series,
+            log_x,
+            log_y,
+            abs_y,
+            title,
+            points,
+            out,
+        } => {
+            let points = points
+                .iter()
+                .map(|p| parse_point(p))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            let spec = twmr_sim::plot::PlotSpec {
+                x,
+                y,
+                series,
+                log_x,
+                log_y,
+                abs_y,
+                title,
+                points,
+            };
+            twmr_sim::plot::plot_table(&table, &spec, &out)?;
+            eprintln!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
     }
+}
+
+/// `LABEL=X,Y` of `plot --point`.
+fn parse_point(spec: &str) -> anyhow::Result<(String, f64, f64)> {
+    let bad = || anyhow::anyhow!("--point {spec}: expected LABEL=X,Y with numbers X and Y");
+    let (label, xy) = spec.rsplit_once('=').ok_or_else(bad)?;
+    let (x, y) = xy.split_once(',').ok_or_else(bad)?;
+    Ok((
+        label.to_string(),
+        x.trim().parse().map_err(|_| bad())?,
+        y.trim().parse().map_err(|_| bad())?,
+    ))
 }
 
 /// A progress bar on stderr, drawn only on a terminal.

@@ -268,3 +268,77 @@ fn help_describes_every_option() {
     let help = String::from_utf8_lossy(&out.stdout);
     assert!(help.contains("run") && help.contains("compare") && help.contains("bench"));
 }
+
+#[test]
+fn plot_draws_one_line_per_series_value() {
+    let dir = temp_dir("plot");
+    let table = write(
+        &dir,
+        "t.csv",
+        "physics.dt,physics.substeps,rmse_position [m]\n0.001,1,0.3\n0.001,4,0.1\n0.0005,1,0.2\n0.0005,4,0.05\n0.0005,8,0.04\n",
+    );
+    let svg = dir.join("t.svg");
+    let out = twmr(&[
+        "plot",
+        table.to_str().unwrap(),
+        "--x",
+        "physics.substeps",
+        "--y",
+        "rmse_position",
+        "--series",
+        "physics.dt",
+        "--point",
+        "peer=2,0.25",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for label in [
+        "physics.dt = 0.001",
+        "physics.dt = 0.0005",
+        "peer",
+        "rmse_position [m]",
+    ] {
+        assert!(text.contains(label), "no `{label}` in the plot");
+    }
+    // Two lines of 2 and 3 points (and the two legend strokes).
+    let polylines: Vec<usize> = text
+        .split("<polyline")
+        .skip(1)
+        .map(|p| {
+            p.split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap()
+                .split_whitespace()
+                .count()
+        })
+        .collect();
+    assert!(
+        polylines.contains(&2) && polylines.contains(&3),
+        "{polylines:?}"
+    );
+    let bad = twmr(&[
+        "plot",
+        table.to_str().unwrap(),
+        "--x",
+        "nope",
+        "--y",
+        "rmse_position",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(
+        stderr.contains("no column `nope`") && stderr.contains("t.csv"),
+        "{stderr}"
+    );
+}

@@ -1,0 +1,242 @@
+//! Plots of result tables (a sweep's or a benchmark's CSV): one metric against another, one
+//! line per value of a third column, written as SVG (plotters; no fonts or system libraries).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::Context;
+use plotters::prelude::*;
+
+/// What to plot from a table.
+#[derive(Debug, Clone)]
+pub struct PlotSpec {
+    /// Column on the x axis (its name, with or without the ` [unit]` of the header).
+    pub x: String,
+    /// Column on the y axis.
+    pub y: String,
+    /// Column whose values make one line each; none: one line.
+    pub series: Option<String>,
+    /// Logarithmic x axis.
+    pub log_x: bool,
+    /// Logarithmic y axis.
+    pub log_y: bool,
+    /// Plot |y|.
+    pub abs_y: bool,
+    /// Title; empty: "y against x".
+    pub title: String,
+    /// Extra labelled points (label, x, y), e.g. other engines' figures.
+    pub points: Vec<(String, f64, f64)>,
+}
+
+/// One line of a plot.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Its points, in order of x.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The index of column `name` in `header`: an exact match, or the header's name before its
+/// ` [unit]`.
+fn column(header: &csv::StringRecord, name: &str, file: &Path) -> anyhow::Result<usize> {
+    header
+        .iter()
+        .position(|h| h == name || h.split(" [").next() == Some(name))
+        .with_context(|| {
+            format!(
+                "{}: no column `{name}`; columns: {}",
+                file.display(),
+                header.iter().collect::<Vec<_>>().join(", ")
+            )
+        })
+}
+
+/// The header of column `name` (with its unit), for an axis label.
+fn header_of(header: &csv::StringRecord, index: usize) -> String {
+    header.get(index).unwrap_or("").to_string()
+}
+
+/// Reads `table` and plots `spec` to `out` (SVG).
+pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<()> {
+    let mut reader = csv::Reader::from_path(table)
+        .with_context(|| format!("cannot read {}", table.display()))?;
+    let header = reader.headers()?.clone();
+    let (xi, yi) = (
+        column(&header, &spec.x, table)?,
+        column(&header, &spec.y, table)?,
+    );
+    let si = spec
+        .series
+        .as_ref()
+        .map(|s| column(&header, s, table))
+        .transpose()?;
+    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for (row, record) in reader.records().enumerate() {
+        let record = record.with_context(|| format!("{}: row {}", table.display(), row + 2))?;
+        let value = |i: usize| record.get(i).and_then(|v| v.parse::<f64>().ok());
+        let (Some(x), Some(y)) = (value(xi), value(yi)) else {
+            continue;
+        };
+        let y = if spec.abs_y { y.abs() } else { y };
+        if !(x.is_finite() && y.is_finite()) || (spec.log_x && x <= 0.0) || (spec.log_y && y <= 0.0)
+        {
+            continue;
+        }
+        let label = si
+            .and_then(|i| record.get(i))
+            .map(|v| format!("{} = {v}", header_of(&header, si.unwrap_or(0))))
+            .unwrap_or_default();
+        lines.entry(label).or_default().push((x, y));
+    }
+    let series: Vec<Series> = lines
+        .into_iter()
+        .map(|(label, mut points)| {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series { label, points }
+        })
+        .collect();
+    let y_label = if spec.abs_y {
+        format!("|{}|", header_of(&header, yi))
+    } else {
+        header_of(&header, yi)
+    };
+    let title = if spec.title.is_empty() {
+        format!("{y_label} against {}", header_of(&header, xi))
+    } else {
+        spec.title.clone()
+    };
+    line_plot(
+        out,
+        &title,
+        &header_of(&header, xi),
+        &y_label,
+        (spec.log_x, spec.log_y),
+        &series,
+        &spec.points,
+    )
+}
+
+/// Draws `series` (one line each, with markers) and labelled `points` to an SVG at `out`.
+pub fn line_plot(
+    out: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    (log_x, log_y): (bool, bool),
+    series: &[Series],
+    points: &[(String, f64, f64)],
+) -> anyhow::Result<()> {
+    let all: Vec<(f64, f64)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .chain(points.iter().map(|p| (p.1, p.2)))
+        .collect();
+    anyhow::ensure!(!all.is_empty(), "nothing to plot for {}", out.display());
+    let (mut x0, mut x1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+    let (mut y0, mut y1) = all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.1), b.max(p.1))
+        });
+    if log_x {
+        anyhow::ensure!(x0 > 0.0, "a logarithmic x axis needs x > 0 (got {x0})");
+        (x0, x1) = (x0 / 1.3, x1 * 1.3);
+    } else {
+        let pad = ((x1 - x0) * 0.05).max(1e-12);
+        (x0, x1) = (x0 - pad, x1 + pad);
+    }
+    if log_y {
+        anyhow::ensure!(y0 > 0.0, "a logarithmic y axis needs y > 0 (got {y0})");
+        (y0, y1) = (y0 / 1.5, y1 * 1.5);
+    } else {
+        let pad = ((y1 - y0) * 0.08).max(y1.abs() * 0.05).max(1e-12);
+        (y0, y1) = (if y0 >= 0.0 { 0.0 } else { y0 - pad }, y1 + pad);
+    }
+
+    let root = SVGBackend::new(out, (800, 500)).into_drawing_area();
+    let draw = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("cannot draw {}: {e}", out.display());
+    root.fill(&WHITE).map_err(draw)?;
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(title, ("sans-serif", 17))
+        .margin(15)
+        .x_label_area_size(50)
+        .y_label_area_size(85);
+    let palette = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
+    macro_rules! finish {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart
+                .configure_mesh()
+                .x_desc(x_label)
+                .y_desc(y_label)
+                .axis_desc_style(("sans-serif", 15))
+                .bold_line_style(BLACK.mix(0.15))
+                .light_line_style(BLACK.mix(0.04))
+                .draw()
+                .map_err(draw)?;
+            for (k, s) in series.iter().enumerate() {
+                let color = palette[k % palette.len()];
+                chart
+                    .draw_series(LineSeries::new(s.points.clone(), color.stroke_width(2)))
+                    .map_err(draw)?
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                chart
+                    .draw_series(s.points.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                    .map_err(draw)?;
+            }
+            for (label, x, y) in points {
+                chart
+                    .draw_series(std::iter::once(TriangleMarker::new(
+                        (*x, *y),
+                        6,
+                        BLACK.filled(),
+                    )))
+                    .map_err(draw)?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        label.clone(),
+                        (*x, *y),
+                        ("sans-serif", 14),
+                    )))
+                    .map_err(draw)?;
+            }
+            if series.iter().any(|s| !s.label.is_empty()) {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(draw)?;
+            }
+        }};
+    }
+    match (log_x, log_y) {
+        (true, true) => finish!(
+            builder
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(draw)?
+        ),
+        (true, false) => finish!(
+            builder
+                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                .map_err(draw)?
+        ),
+        (false, true) => finish!(
+            builder
+                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                .map_err(draw)?
+        ),
+        (false, false) => finish!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(draw)?),
+    }
+    root.present().map_err(draw)?;
+    Ok(())
+}
