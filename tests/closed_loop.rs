@@ -153,3 +153,30 @@ fn compliant_tyres_share_the_lateral_force_in_proportion_to_the_load() {
         rigid.normal_share_right
     );
 }
+
+#[test]
+fn sliding_friction_opposes_the_slip_in_combined_slip() {
+    // Both wheels slide sideways and spin at once on μ = 0.15. Coulomb (maximum dissipation):
+    // friction along −(slip velocity). Rapier's own sliding friction is tilted by the wheel's
+    // anisotropic effective mass (measured 3.4° and 12.2° mean); applied by the simulator,
+    // 0.16° and 0.21°.
+    let (_, coulomb) = run("scenes/combined_slip.toml", &[]);
+    let (_, rapier) = run(
+        "scenes/combined_slip.toml",
+        &["physics.coulomb_sliding=false"],
+    );
+    for i in 0..2 {
+        assert!(
+            coulomb.slip_time[i] > 7.0,
+            "wheel {i} slid {:.2} s",
+            coulomb.slip_time[i]
+        );
+        let ours = coulomb.friction_direction_error[i].to_degrees();
+        assert!(ours < 1.0, "wheel {i}: {ours:.3}° off −(slip)");
+    }
+    let theirs = rapier.friction_direction_error[1].to_degrees();
+    assert!(
+        theirs > 5.0,
+        "Rapier's sliding friction {theirs:.2}° off −(slip)"
+    );
+}

@@ -9,7 +9,8 @@ use crate::slip::SlipCriterion;
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsParams {
-    /// Physics step (s).
+    /// Physics step (s). 1 ms by default: in the convergence study (README) 0.5 ms buys no
+    /// accuracy per wall-clock second that more substeps at 1 ms do not.
     pub dt: f64,
     /// Rapier solver substeps per step (`num_solver_iterations`). 4 by default, from the
     /// convergence study in the README: 2 would run the closed loop 1.45× faster (171 k against
