@@ -92,7 +92,7 @@ fn sliding_mode_law_and_a_100_hz_controller_also_track_the_circle() {
 #[test]
 fn com_compensation_removes_the_steady_offset_on_the_circle() {
     // Started on the 10 m circle: without the COM-offset terms the paper's law holds a steady
-    // offset (measured 27 mm RMS); with them, 1.4 mm.
+    // offset (measured 28 mm RMS); with them, 0.1 mm (1.4 mm before the sideslip fix).
     let (_, off) = run(
         "scenes/circle_on_path.toml",
         &["controller.com_compensation=false"],

@@ -37,7 +37,7 @@ pub struct ControllerParams {
     pub velocity_law: VelocityLaw,
     /// Add the COM-offset terms (−m d ω² to F₁, m d v ω to τ₂) that the paper drops by
     /// assuming the COM at Q (eq. 16–17). Our robot's COM is 4.35 cm behind the axle: without
-    /// them the paper law holds a steady 2.7 cm offset on the 10 m circle.
+    /// them the paper law holds a steady 2.8 cm offset on the 10 m circle.
     pub com_compensation: bool,
     /// Gains of the `paper` law, k_a and k_b.
     #[serde(flatten)]

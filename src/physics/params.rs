@@ -15,8 +15,8 @@ pub struct PhysicsParams {
     /// Rapier solver substeps per step (`num_solver_iterations`). 4 by default, from the
     /// convergence study in the README: 2 would run the closed loop 1.45× faster (171 k against
     /// 118 k steps/s) within every artefact target, but damps the yaw mode (its growth rate
-    /// 2.87/m against the closed form's 3.20/m; 3.16/m at 4) and lets a straight run drift
-    /// 0.019° instead of 0.002°.
+    /// 2.87/m against the closed form's 3.20/m; 3.08/m at 4) and lets a straight run drift
+    /// 0.019° instead of 0.003°.
     pub substeps: usize,
     /// Rapier's warm-start coefficient (0..1): how much of the previous step's contact impulses
     /// seeds the solver. 0 by default: with warm-starting and friction in the biased pass, the
