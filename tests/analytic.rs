@@ -250,7 +250,7 @@ fn predictors_raise_no_false_alarm_in_the_tight_turn() {
 fn roll_load_transfer_of_the_model_matches_the_physics_in_a_steady_turn() {
     roll_load_transfer_matches(&["physics.lateral_stiffness_per_load=0"], 0.01);
     // Compliant tyres (the default) add the sprung mass's outward shift over the contacts.
-    roll_load_transfer_matches(&[], 0.03);
+    roll_load_transfer_matches(&[], 0.01);
 }
 
 /// The tight turn's roll load transfer N_R − N_L, model (`LoadModel::at` at the measured

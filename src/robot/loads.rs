@@ -42,10 +42,11 @@ impl LoadModel {
     ///
     /// - pitch, moments about the axle line: N_c |x_c| = N_c0 |x_c| + (m h + 2 I_w/R) a_x, the
     ///   wheels spinning up add 2 I_w a_x/R (braking, a_x < 0, unloads a caster behind the axle);
-    /// - roll: a (N_R − N_L) = (m h + 2 I_w/R) a_y + m_s g δ, the gyroscopic moment of the
-    ///   spinning wheels turning at ω adding 2 I_w u ω/R with a_y = u ω (turning left loads the
-    ///   outer, right wheel), and compliant tyres letting the sprung mass m_s shift outward by
-    ///   δ = m_s a_y / (c (N_R + N_L)) over the contacts.
+    /// - roll: a (N_R − N_L) = (m h + 2 I_w/R) a_y + (m_s g − N_c) δ, the gyroscopic moment of
+    ///   the spinning wheels turning at ω adding 2 I_w u ω/R with a_y = u ω (turning left loads
+    ///   the outer, right wheel), and compliant tyres letting the sprung mass m_s (with the
+    ///   caster, whose reaction N_c shifts too) move outward by δ = m_s a_y / (c (N_R + N_L))
+    ///   over the wheels' contacts.
     pub fn at(&self, a_x: f64, a_y: f64) -> [f64; 3] {
         let [right, left, caster] = self.static_loads;
         let moment_per_acceleration =
@@ -57,9 +58,11 @@ impl LoadModel {
         } else {
             0.0
         };
+        // The shifted chassis carries the caster with it: its weight moves outward, and so does
+        // the caster's reaction, which takes its share of the moment off the wheels.
         let gravity = (right + left + caster) / self.mass;
-        let roll = (moment_per_acceleration * a_y + self.sprung_mass * gravity * deflection)
-            / self.half_track;
+        let shifted_load = self.sprung_mass * gravity - caster_now;
+        let roll = (moment_per_acceleration * a_y + shifted_load * deflection) / self.half_track;
         [
             (right + (onto_axle + roll) / 2.0).max(0.0),
             (left + (onto_axle - roll) / 2.0).max(0.0),
