@@ -192,7 +192,7 @@ pub fn bench_table(
     path: &std::path::Path,
     mut on_done: impl FnMut(usize),
 ) -> anyhow::Result<std::path::PathBuf> {
-    let file = PartialFile::new(path);
+    let file = PartialFile::new(path)?;
     let mut w = csv::Writer::from_path(file.partial())
         .with_context(|| format!("cannot create {}", file.partial().display()))?;
     for (k, run) in runs.iter().enumerate() {

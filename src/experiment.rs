@@ -216,7 +216,7 @@ impl Sweep {
     /// Writes the sweep table: one row per run, its varied values, status and every figure of
     /// [`crate::metrics::Metrics`] (headed `name [unit]`).
     pub fn write_table(&self, reports: &[RunReport]) -> anyhow::Result<PathBuf> {
-        let file = PartialFile::new(&self.table);
+        let file = PartialFile::new(&self.table)?;
         let mut w = csv::Writer::from_path(file.partial())
             .with_context(|| format!("cannot create {}", file.partial().display()))?;
         let keys: Vec<&str> = self

@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context;
 
 use crate::metrics::{Metrics, SlipComparison};
-use crate::output::{PartialFile, remove_stale, write_atomically};
+use crate::output::{PartialFile, commit_run};
 use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
@@ -153,8 +153,14 @@ impl Recorders {
         options: &RunOptions,
         paths: &OutputPaths,
     ) -> anyhow::Result<Self> {
-        let rrd_file = options.rrd.then(|| PartialFile::new(&paths.rrd));
-        let csv_file = options.csv.then(|| PartialFile::new(&paths.csv));
+        let rrd_file = options
+            .rrd
+            .then(|| PartialFile::new(&paths.rrd))
+            .transpose()?;
+        let csv_file = options
+            .csv
+            .then(|| PartialFile::new(&paths.csv))
+            .transpose()?;
         let sinks = RerunSinks {
             file: rrd_file.as_ref().map(|f| f.partial().to_path_buf()),
             connect: options.connect.clone(),
@@ -171,7 +177,11 @@ impl Recorders {
             None
         };
         let csv = match &csv_file {
-            Some(f) => Some(CsvRecorder::create(f.partial(), scene.analytic.enabled)?),
+            Some(f) => Some(CsvRecorder::create(
+                f.partial(),
+                f.path(),
+                scene.analytic.enabled,
+            )?),
             None => None,
         };
         Ok(Recorders {
@@ -196,29 +206,25 @@ impl Recorders {
         Ok(())
     }
 
-    /// Finishes both files (the recording gets its footer whatever happened), and renames them
-    /// to their final names if `complete`.
-    fn finish(self, complete: bool) -> anyhow::Result<Recorded> {
+    /// Finishes both files (the recording gets its footer whatever happened); their
+    /// temporary files come back to be committed with the rest of the run.
+    fn finish(self) -> anyhow::Result<Recorded> {
         let rerun_done = self.rerun.map(RerunRecorder::finish).transpose();
         let csv_done = self.csv.map(CsvRecorder::finish).transpose();
         let warnings: Vec<String> = rerun_done?.flatten().into_iter().collect();
         csv_done?;
-        let (rrd, csv) = if complete {
-            (
-                self.rrd_file.map(PartialFile::commit).transpose()?,
-                self.csv_file.map(PartialFile::commit).transpose()?,
-            )
-        } else {
-            (None, None)
-        };
-        Ok(Recorded { rrd, csv, warnings })
+        Ok(Recorded {
+            rrd: self.rrd_file,
+            csv: self.csv_file,
+            warnings,
+        })
     }
 }
 
-/// What [`Recorders::finish`] wrote.
+/// What [`Recorders::finish`] leaves to commit.
 struct Recorded {
-    rrd: Option<PathBuf>,
-    csv: Option<PathBuf>,
+    rrd: Option<PartialFile>,
+    csv: Option<PartialFile>,
     warnings: Vec<String>,
 }
 
@@ -239,12 +245,9 @@ pub fn run_scene(
         )
     })?;
     let paths = OutputPaths::new(&options.out_dir, scene);
-    // Stale outputs of this scene must not stand beside (or be vouched for by) this run's
-    // summary. The CSV and the recording are written under `.partial` names and renamed only
-    // once complete, so a failed run leaves nothing that looks complete.
-    for stale in [&paths.summary, &paths.compare, &paths.rrd, &paths.csv] {
-        remove_stale(stale)?;
-    }
+    // Every output is written to a temporary file and committed with the others at the end
+    // (`output::commit_run`): an earlier run's results stay until this run's are complete,
+    // and a run that fails leaves them as they were.
 
     let surface = SurfaceMap::new(&scene.ground);
     let mut sim = Simulation::new(scene, model, &surface);
@@ -270,25 +273,35 @@ pub fn run_scene(
         }
         Ok(())
     });
-    let finished = recorders.finish(result.is_ok());
+    let finished = recorders.finish();
     let status: Status = result?;
     let recorded = finished?;
 
     let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
-    let comparison = match comparison {
-        Some(c) => {
-            let path = write_atomically(&paths.compare, serde_json::to_string_pretty(&c)?)?;
-            Some((c, path))
-        }
-        None => None,
-    };
-    summary.write(&paths.summary)?;
+    let mut files: Vec<PartialFile> = recorded.rrd.into_iter().chain(recorded.csv).collect();
+    let rrd_written = options.rrd;
+    let csv_written = options.csv;
+    if let Some(c) = &comparison {
+        let file = PartialFile::new(&paths.compare)?;
+        write_file(&file, serde_json::to_string_pretty(c)?)?;
+        files.push(file);
+    }
+    let summary_file = PartialFile::new(&paths.summary)?;
+    write_file(&summary_file, serde_json::to_string_pretty(&summary)?)?;
+    let stale = [paths.rrd.clone(), paths.csv.clone(), paths.compare.clone()];
+    let (_, summary_path) = commit_run(files, summary_file, &stale)?;
     Ok(RunReport {
-        comparison,
+        comparison: comparison.map(|c| (c, paths.compare.clone())),
         summary,
-        rrd_path: recorded.rrd,
-        csv_path: recorded.csv,
-        summary_path: paths.summary,
+        rrd_path: rrd_written.then(|| paths.rrd.clone()),
+        csv_path: csv_written.then(|| paths.csv.clone()),
+        summary_path,
         warnings: recorded.warnings,
     })
+}
+
+/// Writes `contents` to a pending output, naming the final file in the error.
+fn write_file(file: &PartialFile, contents: String) -> anyhow::Result<()> {
+    std::fs::write(file.partial(), contents)
+        .with_context(|| format!("cannot write {}", file.path().display()))
 }

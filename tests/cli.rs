@@ -342,3 +342,83 @@ fn plot_draws_one_line_per_series_value() {
         "{stderr}"
     );
 }
+
+/// Starts `twmr run` on the paper circle (126 s of robot time, ≈ 1.5 s of wall clock) into `dir`,
+/// lets it run for `after`, then sends it `signal` (via kill(1)); returns its exit status.
+fn signal_run(dir: &Path, signal: &str, after: std::time::Duration) -> std::process::ExitStatus {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(["run", "scenes/circle.toml", "--out", dir.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("twmr starts");
+    std::thread::sleep(after);
+    let killed = Command::new("kill")
+        .args([format!("-{signal}"), child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(killed.success());
+    // Bounded by the harness, not by luck: a hang fails here.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("twmr did not end within 30 s of SIG{signal}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn sigterm_and_sighup_end_a_run_like_ctrl_c() {
+    for signal in ["TERM", "HUP", "INT"] {
+        let dir = temp_dir(&format!("signal-{signal}"));
+        let status = signal_run(&dir, signal, std::time::Duration::from_millis(400));
+        assert_eq!(status.code(), Some(130), "SIG{signal}: {status:?}");
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("circle.summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["status"], "interrupted", "SIG{signal}");
+        let csv = std::fs::read_to_string(dir.join("circle.csv")).unwrap();
+        let widths: Vec<usize> = csv.lines().map(|l| l.split(',').count()).collect();
+        assert!(
+            widths.len() > 2 && widths.iter().all(|w| *w == widths[0]),
+            "SIG{signal}: a cut CSV"
+        );
+        assert!(dir.join("circle.rrd").exists(), "SIG{signal}: no recording");
+        let left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".partial"))
+            .collect();
+        assert!(left.is_empty(), "SIG{signal}: {left:?}");
+    }
+}
+
+#[test]
+fn a_killed_rerun_keeps_the_earlier_results() {
+    let dir = temp_dir("rerun-kept");
+    let first = twmr(&[
+        "run",
+        "scenes/circle.toml",
+        "--set",
+        "duration=2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(first.status.success());
+    let files = ["circle.csv", "circle.summary.json", "circle.rrd"];
+    let before: Vec<Vec<u8>> = files
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap())
+        .collect();
+    // The full run, killed outright midway: the two-second run's files must stand unchanged.
+    let status = signal_run(&dir, "KILL", std::time::Duration::from_millis(400));
+    assert!(!status.success());
+    for (f, old) in files.iter().zip(&before) {
+        assert!(std::fs::read(dir.join(f)).unwrap() == *old, "{f} changed");
+    }
+}

@@ -13,19 +13,25 @@ use crate::sample::Sample;
 /// Writes samples to a CSV file.
 pub struct CsvRecorder {
     writer: csv::Writer<BufWriter<File>>,
+    /// The file the table is for, named in errors.
+    name: std::path::PathBuf,
     columns: Vec<Column>,
     number: ryu::Buffer,
 }
 
 impl CsvRecorder {
-    /// Creates the file and writes the header.
-    pub fn create(path: &Path, analytic: bool) -> anyhow::Result<Self> {
+    /// Creates the file at `path` and writes the header; errors name `name`, the file the table
+    /// is for (`path` may be its temporary file).
+    pub fn create(path: &Path, name: &Path, analytic: bool) -> anyhow::Result<Self> {
         let file =
-            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+            File::create(path).with_context(|| format!("cannot create {}", name.display()))?;
         let mut writer = csv::Writer::from_writer(BufWriter::new(file));
         let columns = columns_with(analytic);
-        writer.write_record(columns.iter().map(Column::header))?;
+        writer
+            .write_record(columns.iter().map(Column::header))
+            .with_context(|| format!("cannot write {}", name.display()))?;
         Ok(CsvRecorder {
+            name: name.to_path_buf(),
             writer,
             columns,
             number: ryu::Buffer::new(),
@@ -35,6 +41,11 @@ impl CsvRecorder {
     /// Appends one row. Numbers are written in their shortest round-trip form (ryu), so a row
     /// read back gives the very same f64; ±∞ as `inf`/`-inf`, NaN as `NaN`.
     pub fn push(&mut self, sample: &Sample) -> anyhow::Result<()> {
+        self.write_row(sample)
+            .with_context(|| format!("cannot write {}", self.name.display()))
+    }
+
+    fn write_row(&mut self, sample: &Sample) -> anyhow::Result<()> {
         for c in &self.columns {
             let v = c.value(sample);
             if v.is_finite() {
@@ -53,7 +64,9 @@ impl CsvRecorder {
 
     /// Flushes the file.
     pub fn finish(mut self) -> anyhow::Result<()> {
-        self.writer.flush()?;
+        self.writer
+            .flush()
+            .with_context(|| format!("cannot write {}", self.name.display()))?;
         Ok(())
     }
 }
