@@ -144,9 +144,32 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            // Bad input (scene, URDF, --set, --vary) exits 2, as clap does for bad arguments;
+            // a failure while running exits 1.
+            if e.downcast_ref::<BadInput>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
+}
+
+/// An error in what the user gave (a scene, its URDF, an override, a variation): exit code 2.
+#[derive(Debug)]
+struct BadInput(anyhow::Error);
+
+impl std::fmt::Display for BadInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:#}", self.0)
+    }
+}
+
+impl std::error::Error for BadInput {}
+
+/// Marks an error as bad input.
+fn input<T, E: Into<anyhow::Error>>(result: Result<T, E>) -> anyhow::Result<T> {
+    result.map_err(|e| BadInput(e.into()).into())
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
@@ -162,15 +185,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             rrd,
             compare,
         } => {
-            let variations = variations
-                .iter()
-                .map(|v| Variation::parse(v))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+            let variations = input(
+                variations
+                    .iter()
+                    .map(|v| Variation::parse(v))
+                    .collect::<Result<Vec<_>, _>>()
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
+            )?;
             if compare {
                 overrides.push("analytic.enabled=true".into());
             }
-            let sweep = Sweep::plan(&scene, &overrides, &variations, &out)?;
+            let sweep = input(Sweep::plan(&scene, &overrides, &variations, &out))?;
             let interrupt = interrupt_on_ctrl_c()?;
             let bar = progress_bar(sweep.runs.len(), "{prefix} [{bar:30}] {pos}/{len} runs");
             bar.set_prefix(scene.display().to_string());
@@ -198,13 +223,15 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             csv,
         } => {
             if let Some(csv) = csv {
-                let variations = variations
-                    .iter()
-                    .map(|v| Variation::parse(v))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display()))?;
+                let variations = input(
+                    variations
+                        .iter()
+                        .map(|v| Variation::parse(v))
+                        .collect::<Result<Vec<_>, _>>()
+                        .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
+                )?;
                 let out = csv.parent().unwrap_or(std::path::Path::new("."));
-                let plan = Sweep::plan(&scene, &overrides, &variations, out)?;
+                let plan = input(Sweep::plan(&scene, &overrides, &variations, out))?;
                 let bar = progress_bar(plan.runs.len(), "bench [{bar:30}] {pos}/{len} runs");
                 let table = twmr_sim::bench::bench_table(&plan.runs, repeat, &csv, |n| {
                     bar.set_position(n as u64)
@@ -213,8 +240,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("wrote {}", table.display());
                 return Ok(ExitCode::SUCCESS);
             }
-            let scene = Scene::load(&scene, &overrides)?;
-            let model = load_robot(&scene)?;
+            let scene = input(Scene::load(&scene, &overrides))?;
+            let model = input(load_robot(&scene))?;
             print!("{}", twmr_sim::bench::bench(&scene, &model, repeat)?);
             Ok(ExitCode::SUCCESS)
         }
@@ -230,10 +257,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             points,
             out,
         } => {
-            let points = points
-                .iter()
-                .map(|p| parse_point(p))
-                .collect::<anyhow::Result<Vec<_>>>()?;
+            let points = input(
+                points
+                    .iter()
+                    .map(|p| parse_point(p))
+                    .collect::<anyhow::Result<Vec<_>>>(),
+            )?;
             let spec = twmr_sim::plot::PlotSpec {
                 x,
                 y,
@@ -281,8 +310,8 @@ fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
     if compare {
         overrides.push("analytic.enabled=true".into());
     }
-    let scene = Scene::load(&args.scene, &overrides)?;
-    let model = load_robot(&scene)?;
+    let scene = input(Scene::load(&args.scene, &overrides))?;
+    let model = input(load_robot(&scene))?;
     for w in &model.warnings {
         eprintln!("warning: {}: {w}", model.urdf_path.display());
     }

@@ -140,7 +140,7 @@ fn rejects(scene: &Path, overrides: &[&str], must_mention: &[&str]) {
     let out = twmr(&args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "accepted: {args:?}");
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(
         stderr.trim_end().lines().count(),

@@ -171,3 +171,132 @@ fn load_transfer_balances_the_accelerating_robot() {
     let brake = loads.at(-2.0, 0.0);
     assert!(brake[2] < loads.static_loads[2]);
 }
+
+/// Loads the URDF `text` with the default scene mapping, bounded by a 20 s deadline (a loader
+/// that loops or allocates without end fails here, not by luck); returns its error message.
+fn load_error(text: String) -> String {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let dir = tempfile::tempdir().unwrap();
+        let urdf = dir.path().join("robot.urdf");
+        std::fs::write(&urdf, text).unwrap();
+        let scene = common::scene("scenes/circle.toml", &[]);
+        let _ = tx.send(
+            RobotModel::load(&scene.robot, &urdf)
+                .map(|_| ())
+                .map_err(|e| e.to_string()),
+        );
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(20)) {
+        Ok(Err(message)) => message,
+        Ok(Ok(())) => panic!("a broken URDF loaded"),
+        Err(_) => panic!("loading did not end within 20 s"),
+    }
+}
+
+#[test]
+fn hostile_and_unphysical_urdfs_are_refused_naming_the_element() {
+    let good = std::fs::read_to_string("robots/twmr.urdf").unwrap();
+    let cases: Vec<(&str, String, &[&str])> = vec![
+        (
+            "a loop: caster → extra → caster",
+            good.replace(
+                "</robot>",
+                r#"<link name="extra"/><joint name="loop" type="fixed"><parent link="caster_link"/><child link="extra"/></joint>
+                   <joint name="back" type="fixed"><parent link="extra"/><child link="caster_link"/></joint></robot>"#,
+            ),
+            &["caster_link", "caster_joint", "back", "tree"],
+        ),
+        (
+            "a joint that is its own parent",
+            good.replace(
+                "</robot>",
+                r#"<link name="extra"/><joint name="self" type="fixed"><parent link="extra"/><child link="extra"/></joint></robot>"#,
+            ),
+            &["extra", "self"],
+        ),
+        (
+            "a duplicate link",
+            good.replace("</robot>", r#"<link name="caster_link"/></robot>"#),
+            &["caster_link", "two links"],
+        ),
+        (
+            "a negative mass",
+            good.replacen(r#"<mass value="0.2"/>"#, r#"<mass value="-0.2"/>"#, 1),
+            &["caster_link", "mass", "-0.2"],
+        ),
+        (
+            "an inertia that is not positive definite",
+            good.replacen(r#"izz="0.000072""#, r#"izz="-0.000072""#, 1),
+            &["caster_link", "inertia", "positive-definite"],
+        ),
+        (
+            "a NaN in an origin",
+            good.replacen(r#"<origin xyz="0 0.1 0""#, r#"<origin xyz="0 NaN 0""#, 1),
+            &["wheel_left_joint", "origin"],
+        ),
+        (
+            "wheels of different radii",
+            good.replacen(r#"radius="0.0635""#, r#"radius="0.07""#, 2),
+            &["0.07", "0.0635", "one radius"],
+        ),
+        (
+            "elements nested 100 000 deep",
+            good.replace(
+                "</robot>",
+                &format!("{}{}</robot>", "<a>".repeat(100_000), "</a>".repeat(100_000)),
+            ),
+            &["nested", "100001"],
+        ),
+    ];
+    for (what, text, must_mention) in cases {
+        let message = load_error(text);
+        assert_eq!(message.lines().count(), 1, "{what}: {message}");
+        for m in must_mention {
+            assert!(message.contains(m), "{what}: `{m}` not in: {message}");
+        }
+    }
+    // caster_link naming a wheel or the chassis.
+    for (key, link) in [
+        ("robot.caster_link", "wheel_left_link"),
+        ("robot.caster_link", "base_link"),
+    ] {
+        let scene = common::scene("scenes/circle.toml", &[&format!("{key}=\"{link}\"")]);
+        let e = RobotModel::load(&scene.robot, &scene.robot.urdf)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(link) && e.contains("caster"), "{e}");
+    }
+}
+
+#[test]
+fn wheel_joints_without_limits_run_when_the_scene_states_the_motors() {
+    let good = std::fs::read_to_string("robots/twmr.urdf").unwrap();
+    let re = |s: &str| {
+        let mut out = s.to_string();
+        while let Some(i) = out.find("<limit") {
+            let j = out[i..].find("/>").unwrap() + i + 2;
+            out.replace_range(i..j, "");
+        }
+        out
+    };
+    let bare = re(&good);
+    let message = load_error(bare.clone());
+    assert!(message.contains("robot.motor_peak_torque"), "{message}");
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("bare.urdf");
+    std::fs::write(&urdf, bare).unwrap();
+    let scene = common::scene(
+        "scenes/circle.toml",
+        &[
+            &format!("robot.urdf={:?}", urdf.to_str().unwrap()),
+            "robot.motor_peak_torque=4.0",
+            "robot.motor_no_load_speed=25.0",
+        ],
+    );
+    let model =
+        RobotModel::load(&scene.robot, &scene.robot.urdf).expect("loads with the scene's motors");
+    for w in &model.wheels {
+        assert_eq!((w.peak_torque, w.max_speed), (4.0, 25.0));
+    }
+}

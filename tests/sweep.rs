@@ -97,7 +97,7 @@ fn a_bad_variation_is_rejected_before_any_run() {
         dir.to_str().unwrap(),
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains("ground.mu") && stderr.contains("-0.2"),
         "{stderr}"

@@ -52,6 +52,53 @@ pub enum UrdfProblem {
     /// A joint names a link that does not exist.
     #[error("joint refers to unknown link `{0}`")]
     UnknownLink(String),
+    /// Two links, or two joints, of one name.
+    #[error("two {kind}s are named `{name}`: expected unique names")]
+    DuplicateName {
+        /// `link` or `joint`.
+        kind: &'static str,
+        /// The name.
+        name: String,
+    },
+    /// A link that is the child of more than one joint (a closed chain), or of itself.
+    #[error("link `{link}` is the child of joints {}: expected a tree (one parent per link)", .joints.join(", "))]
+    NotATree {
+        /// The link.
+        link: String,
+        /// The joints naming it as their child.
+        joints: Vec<String>,
+    },
+    /// A value of the URDF that no physical robot has.
+    #[error("{element}: {what} is {value}, expected {expected}")]
+    Unphysical {
+        /// The link or joint, e.g. `link \`wheel_left\``.
+        element: String,
+        /// The quantity, e.g. `mass`.
+        what: &'static str,
+        /// Its value as written.
+        value: String,
+        /// What it must be.
+        expected: &'static str,
+    },
+    /// The two wheels have different radii.
+    #[error(
+        "the wheels have radii {right} m (`{right_joint}`) and {left} m (`{left_joint}`): expected one radius (the controller and the analytic models use one R)"
+    )]
+    UnequalWheels {
+        /// Right wheel radius (m).
+        right: f64,
+        /// Its joint.
+        right_joint: String,
+        /// Left wheel radius (m).
+        left: f64,
+        /// Its joint.
+        left_joint: String,
+    },
+    /// The caster link is a wheel or the chassis.
+    #[error(
+        "robot.caster_link `{0}` is part of a wheel or of the chassis' root link: expected the caster's own link"
+    )]
+    CasterIsNotACaster(String),
     /// A rigid body with no `<inertial>` mass.
     #[error("body `{body}` has no mass (links {}): give it an <inertial>", .links.join(", "))]
     Massless {
@@ -76,7 +123,7 @@ pub enum UrdfProblem {
     NoWheelShape(String),
     /// Motor limits missing.
     #[error(
-        "joint `{joint}`: <limit effort> and <limit velocity> must be > 0 (motor peak torque, N·m, and no-load speed, rad/s); got effort={effort}, velocity={velocity}"
+        "joint `{joint}`: <limit effort> and <limit velocity> must be > 0 (motor peak torque, N·m, and no-load speed, rad/s); got effort={effort}, velocity={velocity}; set robot.motor_peak_torque and robot.motor_no_load_speed in the scene to state the motors"
     )]
     MotorLimits {
         /// The joint.

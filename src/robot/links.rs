@@ -5,21 +5,26 @@ use std::collections::HashMap;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+use super::error::UrdfProblem;
 use super::model::parallel_axis;
+use super::urdf::unphysical_origin;
 use super::{BodyModel, ColliderModel, Shape, VisualModel};
 
 pub(super) fn rgba(c: &[f64; 4]) -> [f32; 4] {
     [c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32]
 }
 
-/// URDF pose (xyz + fixed-axis roll-pitch-yaw) as an isometry.
-pub(super) fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+/// URDF pose (xyz + fixed-axis roll-pitch-yaw) as an isometry; `None` if a number is not
+/// finite.
+pub(super) fn pose(p: &urdf_rs::Pose) -> Option<Isometry3<f64>> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
-    Isometry3::from_parts(
-        Translation3::new(x, y, z),
-        UnitQuaternion::from_euler_angles(r, pi, ya),
-    )
+    [x, y, z, r, pi, ya].iter().all(|v| v.is_finite()).then(|| {
+        Isometry3::from_parts(
+            Translation3::new(x, y, z),
+            UnitQuaternion::from_euler_angles(r, pi, ya),
+        )
+    })
 }
 
 fn shape_of(g: &urdf_rs::Geometry) -> Option<Shape> {
@@ -96,15 +101,38 @@ impl BodyBuilder {
         pose_in_body: &Isometry3<f64>,
         materials: &HashMap<&str, [f32; 4]>,
         warnings: &mut Vec<String>,
-    ) {
+    ) -> Result<(), UrdfProblem> {
         self.model.links.push(link.name.clone());
+        let element = format!("link `{}`", link.name);
+        let origin = |p: &urdf_rs::Pose| pose(p).ok_or_else(|| unphysical_origin(&element));
         let inertial = &link.inertial;
-        if inertial.mass.value > 0.0 {
-            let frame = pose_in_body * pose(&inertial.origin);
+        let mass = inertial.mass.value;
+        if !(mass.is_finite() && mass >= 0.0) {
+            return Err(UrdfProblem::Unphysical {
+                element: element.clone(),
+                what: "<mass>",
+                value: mass.to_string(),
+                expected: "a finite mass ≥ 0 kg",
+            });
+        }
+        if mass > 0.0 {
+            let frame = pose_in_body * origin(&inertial.origin)?;
             let i = &inertial.inertia;
             let local = Matrix3::new(
                 i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
             );
+            // A rigid body's inertia tensor is symmetric positive definite.
+            if !(local.iter().all(|v| v.is_finite()) && local.cholesky().is_some()) {
+                return Err(UrdfProblem::Unphysical {
+                    element,
+                    what: "<inertia>",
+                    value: format!(
+                        "ixx={} iyy={} izz={} ixy={} ixz={} iyz={}",
+                        i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz
+                    ),
+                    expected: "a positive-definite tensor (kg·m²)",
+                });
+            }
             let r = frame.rotation.to_rotation_matrix();
             self.parts.push((
                 inertial.mass.value,
@@ -116,7 +144,7 @@ impl BodyBuilder {
         for c in &link.collision {
             match shape_of(&c.geometry) {
                 Some(shape) => {
-                    let pose = pose_in_body * pose(&c.origin);
+                    let pose = pose_in_body * origin(&c.origin)?;
                     collision_shapes.push((shape.clone(), pose));
                     self.model.colliders.push(ColliderModel {
                         link: link.name.clone(),
@@ -144,7 +172,7 @@ impl BodyBuilder {
             match shape_of(&v.geometry) {
                 Some(shape) => self.model.visuals.push(VisualModel {
                     link: link.name.clone(),
-                    pose: pose_in_body * pose(&v.origin),
+                    pose: pose_in_body * origin(&v.origin)?,
                     shape,
                     rgba: color,
                 }),
@@ -164,6 +192,7 @@ impl BodyBuilder {
                 }
             }
         }
+        Ok(())
     }
 
     pub(super) fn finish(mut self) -> BodyModel {

@@ -21,6 +21,11 @@ pub struct RobotSpec {
     pub caster_link: String,
     /// Collision shape of the wheels in the physics.
     pub wheel_shape: WheelShape,
+    /// Motor peak torque of both wheels (N·m); absent: the wheel joints' `<limit effort>`. Stock
+    /// ROS URDFs often declare continuous wheel joints without a `<limit>`.
+    pub motor_peak_torque: Option<f64>,
+    /// Motor no-load speed of both wheels (rad/s); absent: the joints' `<limit velocity>`.
+    pub motor_no_load_speed: Option<f64>,
     /// Caster friction: the caster–ground pair's μ is this factor times the surface μ. 0 by
     /// default: an ideal swivel caster resists no motion, while the URDF's caster is a ball
     /// welded to the chassis, which a factor > 0 drags over the ground (≈ 13.9 N at μ = 0.7)
@@ -36,6 +41,8 @@ impl Default for RobotSpec {
             wheel_left_joint: "wheel_left_joint".into(),
             caster_link: "caster_link".into(),
             wheel_shape: WheelShape::Ball,
+            motor_peak_torque: None,
+            motor_no_load_speed: None,
             caster_friction: 0.0,
         }
     }
@@ -44,6 +51,12 @@ impl Default for RobotSpec {
 impl RobotSpec {
     /// Checks the values; keys relative to `[robot]`.
     pub fn validate(&self) -> Result<(), ParamError> {
+        if let Some(t) = self.motor_peak_torque {
+            param::positive("motor_peak_torque", t, "(N·m)")?;
+        }
+        if let Some(w) = self.motor_no_load_speed {
+            param::positive("motor_no_load_speed", w, "(rad/s)")?;
+        }
         param::non_negative("caster_friction", self.caster_friction, "(factor)")
     }
 }

@@ -17,10 +17,19 @@ use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, Side, WheelM
 impl RobotModel {
     /// Reads the URDF of `spec` (its path already resolved) and identifies the wheels and caster.
     pub fn load(spec: &RobotSpec, urdf_path: &Path) -> Result<Self, RobotError> {
-        let robot = urdf_rs::read_file(urdf_path).map_err(|e| RobotError {
+        let read_error = |message: String| RobotError {
             path: urdf_path.to_path_buf(),
-            problem: UrdfProblem::Read(e.to_string().lines().next().unwrap_or("").to_string()),
-        })?;
+            problem: UrdfProblem::Read(message),
+        };
+        let text = std::fs::read_to_string(urdf_path).map_err(|e| read_error(e.to_string()))?;
+        let depth = xml_depth(&text);
+        if depth > MAX_XML_DEPTH {
+            return Err(read_error(format!(
+                "elements nested {depth} deep, expected at most {MAX_XML_DEPTH}"
+            )));
+        }
+        let robot = urdf_rs::read_from_string(&text)
+            .map_err(|e| read_error(e.to_string().lines().next().unwrap_or("").to_string()))?;
         Self::from_urdf(&robot, spec, urdf_path)
     }
 
@@ -35,6 +44,7 @@ impl RobotModel {
             problem,
         };
         let reader = UrdfReader::new(robot, spec);
+        reader.check_tree().map_err(error)?;
         reader.check_names().map_err(error)?;
         let root = reader.root().map_err(error)?;
         let mut warnings = Vec::new();
@@ -66,6 +76,49 @@ impl RobotModel {
     }
 }
 
+/// Deepest element nesting a URDF may have (a robot's is a handful): the XML parser recurses,
+/// and a file nested 100 000 deep would overflow the stack.
+const MAX_XML_DEPTH: usize = 256;
+
+/// The deepest element nesting of an XML text (comments, declarations and CDATA skipped
+/// roughly: enough to bound the parser's recursion).
+fn xml_depth(text: &str) -> usize {
+    let bytes = text.as_bytes();
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let mut i = 0;
+    while let Some(offset) = bytes[i..].iter().position(|b| *b == b'<') {
+        let start = i + offset;
+        let end = bytes[start..]
+            .iter()
+            .position(|b| *b == b'>')
+            .map_or(bytes.len(), |e| start + e);
+        match bytes.get(start + 1) {
+            Some(b'/') => depth = depth.saturating_sub(1),
+            Some(b'?') | Some(b'!') => {}
+            _ if end > 0 && bytes.get(end - 1) == Some(&b'/') => {}
+            _ => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+        }
+        i = end.min(bytes.len());
+        if i >= bytes.len() {
+            break;
+        }
+    }
+    deepest
+}
+
+/// A pose with a non-finite number.
+pub(super) fn unphysical_origin(element: &str) -> UrdfProblem {
+    UrdfProblem::Unphysical {
+        element: element.to_string(),
+        what: "<origin>",
+        value: "not finite".into(),
+        expected: "finite xyz and rpy",
+    }
+}
+
 /// The right wheel is a different joint, to the right of the left one, and both have a radius.
 fn check_wheel_pair(right: &WheelModel, left: &WheelModel) -> Result<(), UrdfProblem> {
     if right.joint == left.joint {
@@ -86,6 +139,14 @@ fn check_wheel_pair(right: &WheelModel, left: &WheelModel) -> Result<(), UrdfPro
                 radius: w.radius,
             });
         }
+    }
+    if (right.radius - left.radius).abs() > 1e-9 * right.radius {
+        return Err(UrdfProblem::UnequalWheels {
+            right: right.radius,
+            right_joint: right.joint.clone(),
+            left: left.radius,
+            left_joint: left.joint.clone(),
+        });
     }
     Ok(())
 }
@@ -124,6 +185,51 @@ impl<'a> UrdfReader<'a> {
             Side::Right => (&self.spec.wheel_right_joint, "robot.wheel_right_joint"),
             Side::Left => (&self.spec.wheel_left_joint, "robot.wheel_left_joint"),
         }
+    }
+
+    /// Unique link and joint names, every joint between known links, one parent per link.
+    fn check_tree(&self) -> Result<(), UrdfProblem> {
+        let mut seen = HashSet::new();
+        for l in &self.robot.links {
+            if !seen.insert(l.name.as_str()) {
+                return Err(UrdfProblem::DuplicateName {
+                    kind: "link",
+                    name: l.name.clone(),
+                });
+            }
+        }
+        let mut seen = HashSet::new();
+        let mut parents: HashMap<&str, Vec<String>> = HashMap::new();
+        for j in &self.robot.joints {
+            if !seen.insert(j.name.as_str()) {
+                return Err(UrdfProblem::DuplicateName {
+                    kind: "joint",
+                    name: j.name.clone(),
+                });
+            }
+            for link in [&j.parent.link, &j.child.link] {
+                if !self.links.contains_key(link.as_str()) {
+                    return Err(UrdfProblem::UnknownLink(link.clone()));
+                }
+            }
+            parents
+                .entry(j.child.link.as_str())
+                .or_default()
+                .push(j.name.clone());
+            if j.parent.link == j.child.link {
+                return Err(UrdfProblem::NotATree {
+                    link: j.child.link.clone(),
+                    joints: vec![j.name.clone()],
+                });
+            }
+        }
+        if let Some((link, joints)) = parents.into_iter().find(|(_, j)| j.len() > 1) {
+            return Err(UrdfProblem::NotATree {
+                link: link.to_string(),
+                joints,
+            });
+        }
+        Ok(())
     }
 
     /// The wheel joints exist and can spin; the caster link exists.
@@ -200,14 +306,23 @@ impl<'a> UrdfReader<'a> {
             pose_in_body: Isometry3::identity(),
         }];
         let mut wheel_bodies = WheelBodies::new();
+        let mut visited = HashSet::new();
         while let Some(p) = stack.pop() {
+            // A tree (checked) has no loop; this guards the walk all the same.
+            if !visited.insert(p.link) {
+                return Err(UrdfProblem::NotATree {
+                    link: p.link.to_string(),
+                    joints: Vec::new(),
+                });
+            }
             let link = self
                 .links
                 .get(p.link)
                 .ok_or_else(|| UrdfProblem::UnknownLink(p.link.to_string()))?;
-            bodies[p.body].add_link(link, &p.pose_in_body, &self.materials, warnings);
+            bodies[p.body].add_link(link, &p.pose_in_body, &self.materials, warnings)?;
             for joint in self.robot.joints.iter().filter(|j| j.parent.link == p.link) {
-                let origin = pose(&joint.origin);
+                let origin = pose(&joint.origin)
+                    .ok_or_else(|| unphysical_origin(&format!("joint `{}`", joint.name)))?;
                 let is_wheel =
                     joint.name == spec.wheel_right_joint || joint.name == spec.wheel_left_joint;
                 if is_wheel {
@@ -275,7 +390,11 @@ impl<'a> UrdfReader<'a> {
         let (radius, width) = wheel_size(body, &axis_in_body)
             .ok_or_else(|| UrdfProblem::NoWheelShape(joint.child.link.clone()))?;
         let spin_inertia = (body.inertia * axis_in_body).dot(&axis_in_body);
-        let (peak_torque, max_speed) = (joint.limit.effort, joint.limit.velocity);
+        let peak_torque = self.spec.motor_peak_torque.unwrap_or(joint.limit.effort);
+        let max_speed = self
+            .spec
+            .motor_no_load_speed
+            .unwrap_or(joint.limit.velocity);
         if peak_torque <= 0.0 || max_speed <= 0.0 {
             return Err(UrdfProblem::MotorLimits {
                 joint: joint_name.to_string(),
@@ -301,10 +420,25 @@ impl<'a> UrdfReader<'a> {
     /// The caster: the lowest point of its link's colliders.
     fn caster(&self, bodies: &[BodyModel]) -> Result<CasterModel, UrdfProblem> {
         let link = &self.spec.caster_link;
+        let is_wheel_link = self.robot.joints.iter().any(|j| {
+            (j.name == self.spec.wheel_right_joint || j.name == self.spec.wheel_left_joint)
+                && &j.child.link == link
+        });
         let body = bodies
             .iter()
             .position(|b| b.links.iter().any(|l| l == link))
             .ok_or_else(|| UrdfProblem::CasterNotConnected(link.clone()))?;
+        let on_a_wheel = self
+            .robot
+            .joints
+            .iter()
+            .filter(|j| {
+                j.name == self.spec.wheel_right_joint || j.name == self.spec.wheel_left_joint
+            })
+            .any(|j| bodies[body].links.contains(&j.child.link));
+        if is_wheel_link || on_a_wheel || bodies[CHASSIS].name == *link {
+            return Err(UrdfProblem::CasterIsNotACaster(link.clone()));
+        }
         let mut lowest: Option<Vector3<f64>> = None;
         for c in bodies[body].colliders.iter().filter(|c| &c.link == link) {
             let pose_in_chassis = bodies[body].pose_in_chassis * c.pose;
