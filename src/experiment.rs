@@ -183,14 +183,15 @@ impl Sweep {
 
     /// Runs every run on `jobs` threads (0: one per core), each as `twmr run` would with
     /// `options` (its `out_dir` replaced by the sweep's run folder); `on_done` hears how many
-    /// have finished. Results come back in plan order.
+    /// have finished. Results come back in plan order; a run that had not started when
+    /// `interrupt` was set is `None` (it is not run at all).
     pub fn run(
         &self,
         options: &RunOptions,
         jobs: usize,
         interrupt: &AtomicBool,
         on_done: impl Fn(usize) + Sync,
-    ) -> anyhow::Result<Vec<RunReport>> {
+    ) -> anyhow::Result<Vec<Option<RunReport>>> {
         let options = RunOptions {
             out_dir: self.run_dir.clone(),
             ..options.clone()
@@ -204,10 +205,13 @@ impl Sweep {
             self.runs
                 .par_iter()
                 .map(|run| {
+                    if interrupt.load(Ordering::Relaxed) {
+                        return Ok(None);
+                    }
                     let model = load_robot(&run.scene)?;
                     let report = run_scene(&run.scene, &model, &options, interrupt, |_| {})?;
                     on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok(report)
+                    Ok(Some(report))
                 })
                 .collect()
         })
@@ -215,7 +219,8 @@ impl Sweep {
 
     /// Writes the sweep table: one row per run, its varied values, status and every figure of
     /// [`crate::metrics::Metrics`] (headed `name [unit]`).
-    pub fn write_table(&self, reports: &[RunReport]) -> anyhow::Result<PathBuf> {
+    /// A run that never started is a row with status `not_started` and no figures.
+    pub fn write_table(&self, reports: &[Option<RunReport>]) -> anyhow::Result<PathBuf> {
         let file = PartialFile::new(&self.table)?;
         let mut w = csv::Writer::from_path(file.partial())
             .with_context(|| format!("cannot create {}", file.partial().display()))?;
@@ -226,29 +231,33 @@ impl Sweep {
             .unwrap_or_default();
         let mut header: Vec<String> = keys.iter().map(|k| k.to_string()).collect();
         header.extend(["name".to_string(), "status".to_string()]);
-        if let Some(first) = reports.first() {
-            header.extend(
-                first
-                    .summary
-                    .metrics
-                    .columns()
-                    .into_iter()
-                    .map(|(name, unit, _)| format!("{name} [{unit}]")),
-            );
-        }
+        header.extend(
+            crate::metrics::Metrics::new(1e-3)
+                .columns()
+                .into_iter()
+                .map(|(name, unit, _)| format!("{name} [{unit}]")),
+        );
         w.write_record(&header)?;
         for (run, report) in self.runs.iter().zip(reports) {
             let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
             row.push(run.scene.name.clone());
-            row.push(report.summary.status.name().to_string());
-            row.extend(
-                report
-                    .summary
-                    .metrics
-                    .columns()
-                    .into_iter()
-                    .map(|(_, _, v)| v.to_string()),
-            );
+            match report {
+                Some(report) => {
+                    row.push(report.summary.status.name().to_string());
+                    row.extend(
+                        report
+                            .summary
+                            .metrics
+                            .columns()
+                            .into_iter()
+                            .map(|(_, _, v)| v.to_string()),
+                    );
+                }
+                None => {
+                    row.push("not_started".to_string());
+                    row.resize(header.len(), String::new());
+                }
+            }
             w.write_record(&row)?;
         }
         w.flush()?;

@@ -207,12 +207,24 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let reports = sweep.run(&options, jobs, &interrupt, |n| bar.set_position(n as u64))?;
             bar.finish_and_clear();
             let table = sweep.write_table(&reports)?;
+            let finished = reports
+                .iter()
+                .flatten()
+                .filter(|r| r.summary.status != Status::Interrupted)
+                .count();
             eprintln!(
-                "wrote {} and {} runs in {}",
+                "wrote {} and {finished} of {} runs in {}",
                 table.display(),
                 sweep.runs.len(),
                 sweep.run_dir.display()
             );
+            if finished < sweep.runs.len() {
+                eprintln!(
+                    "interrupted: {finished} of {} runs completed; the others are marked interrupted or not_started in the table",
+                    sweep.runs.len()
+                );
+                return Ok(ExitCode::from(130));
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {

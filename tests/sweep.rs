@@ -104,3 +104,52 @@ fn a_bad_variation_is_rejected_before_any_run() {
     );
     assert!(!dir.exists(), "output written for a rejected sweep");
 }
+
+#[test]
+fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-int-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let child = Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args([
+            "sweep",
+            "scenes/circle.toml",
+            "--vary",
+            "ground.mu=0.3,0.4,0.5,0.6,0.7,0.8",
+            "--jobs",
+            "1",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("twmr starts");
+    std::thread::sleep(std::time::Duration::from_millis(600));
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let out = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the sweep ends within 30 s of SIGTERM")
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("of 6 runs completed"), "{stderr}");
+    let table = std::fs::read_to_string(dir.join("circle.sweep.csv")).unwrap();
+    let statuses: Vec<&str> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap())
+        .collect();
+    assert_eq!(statuses.len(), 6, "{table}");
+    assert!(statuses.contains(&"interrupted"), "{statuses:?}");
+    assert!(statuses.contains(&"not_started"), "{statuses:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
