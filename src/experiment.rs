@@ -24,6 +24,9 @@ pub struct VariationError {
     pub problem: String,
 }
 
+/// Most runs a sweep may plan.
+pub const MAX_RUNS: usize = 100_000;
+
 /// One varied key and its values (each a TOML value, as for `--set`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variation {
@@ -140,6 +143,30 @@ impl Sweep {
         variations: &[Variation],
         out: &Path,
     ) -> anyhow::Result<Sweep> {
+        // Count before building: three keys of 1001 values would not fit in memory.
+        let count = variations
+            .iter()
+            .try_fold(1usize, |n, v| n.checked_mul(v.values.len()));
+        if count.is_none_or(|n| n > MAX_RUNS) {
+            anyhow::bail!(
+                "{} runs in this sweep ({}), expected at most {MAX_RUNS}",
+                count.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string()),
+                variations
+                    .iter()
+                    .map(|v| format!("{} × {}", v.values.len(), v.key))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        for (i, v) in variations.iter().enumerate() {
+            if variations[..i].iter().any(|w| w.key == v.key) {
+                anyhow::bail!("--vary {}: the key is varied twice", v.key);
+            }
+            let mut seen = std::collections::HashSet::new();
+            if let Some(dup) = v.values.iter().find(|x| !seen.insert(x.as_str())) {
+                anyhow::bail!("--vary {}: the value {dup} is given twice", v.key);
+            }
+        }
         let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
         for v in variations {
             combos = combos
@@ -152,12 +179,6 @@ impl Sweep {
                     })
                 })
                 .collect();
-        }
-        if combos.len() > 100_000 {
-            anyhow::bail!(
-                "{} runs in this sweep, expected at most 100000",
-                combos.len()
-            );
         }
         let base = Scene::load(scene_file, base_overrides)?;
         let runs = combos

@@ -103,6 +103,15 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
     },
+    /// Check a scene and its URDF without running it (for scripts and editors): exit 0 and the
+    /// resolved robot, or exit 2 and the error.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Override a scene value (as for `run`).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
     /// Plot one column of a result table (a sweep's or `bench --csv`'s) against another, one
     /// line per value of a third, as SVG.
     Plot {
@@ -255,6 +264,26 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let scene = input(Scene::load(&scene, &overrides))?;
             let model = input(load_robot(&scene))?;
             print!("{}", twmr_sim::bench::bench(&scene, &model, repeat)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Check { scene, overrides } => {
+            let scene = input(Scene::load(&scene, &overrides))?;
+            let model = input(load_robot(&scene))?;
+            for w in &model.warnings {
+                eprintln!("warning: {}: {w}", model.urdf_path.display());
+            }
+            println!(
+                "{}: ok · robot `{}`: {} bodies, {:.3} kg, R = {} m, a = {} m; {} s at dt = {} s ({} steps)",
+                scene.file.display(),
+                model.name,
+                model.bodies.len(),
+                model.mass(),
+                model.wheel_radius(),
+                model.half_track(),
+                scene.duration,
+                scene.physics.dt,
+                scene.total_steps()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Plot {

@@ -153,3 +153,35 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     assert!(statuses.contains(&"not_started"), "{statuses:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_too_large_or_with_duplicates_is_refused_before_any_run() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-dup-{}", std::process::id()));
+    for (vary, must) in [
+        (&["ground.mu=0.1,0.1"][..], "given twice"),
+        (&["ground.mu=0.1,0.2", "ground.mu=0.3"][..], "varied twice"),
+        (
+            &[
+                "ground.mu=0:1:0.001",
+                "physics.dt=0:1:0.001",
+                "duration=0:1:0.001",
+            ][..],
+            "expected at most",
+        ),
+    ] {
+        let mut args = vec![
+            "sweep",
+            "scenes/circle.toml",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        for v in vary {
+            args.extend(["--vary", v]);
+        }
+        let out = twmr(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{vary:?}: {stderr}");
+        assert!(stderr.contains(must), "{vary:?}: {stderr}");
+        assert!(!dir.exists(), "output written for a refused sweep");
+    }
+}
