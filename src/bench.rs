@@ -154,14 +154,21 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         ..rrd_only.clone()
     };
     let mut metrics = None;
+    let mut status = None;
     let everything = measure("closed loop + .rrd + .csv (`twmr run`)", repeat, || {
-        metrics = Some(
-            run_scene(scene, model, &all, &never, |_| {})?
-                .summary
-                .metrics,
-        );
+        let summary = run_scene(scene, model, &all, &never, |_| {})?.summary;
+        metrics = Some(summary.metrics);
+        status = Some(summary.status);
         Ok(steps)
     })?;
+    // A run that ends early takes fewer steps: its speed would not be the scene's.
+    if let Some(s) = status.filter(|s| *s != crate::sample::Status::Completed) {
+        anyhow::bail!(
+            "{}: the run ended early ({}), so its speed measures nothing; bench a scene that completes",
+            scene.file.display(),
+            s.name()
+        );
+    }
     Ok(BenchReport {
         setup: format!(
             "scene {} · {} s at dt = {} s ({} steps), {} substeps, record {} Hz",

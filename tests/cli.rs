@@ -228,6 +228,17 @@ fn bad_scenes_are_rejected_with_file_and_key() {
         &["ok.toml", "not to the right"],
     );
     rejects(&ok, &["nonsense"], &["ok.toml", "key=value"]);
+    // `check` agrees with `run` and runs nothing.
+    let checked = twmr(&["check", ok.to_str().unwrap()]);
+    assert!(
+        checked.status.success(),
+        "{}",
+        String::from_utf8_lossy(&checked.stderr)
+    );
+    assert!(String::from_utf8_lossy(&checked.stdout).contains("ok"));
+    let refused = twmr(&["check", ok.to_str().unwrap(), "--set", "ground.mu=-1"]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("ground.mu"));
     // A bad value in a flattened group of [controller] still names its key.
     rejects(
         &ok,
