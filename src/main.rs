@@ -205,6 +205,12 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 overrides.push("analytic.enabled=true".into());
             }
             let sweep = input(Sweep::plan(&scene, &overrides, &variations, &out))?;
+            if jobs > 1024 {
+                return Err(BadInput(anyhow::anyhow!(
+                    "--jobs {jobs}: expected at most 1024 (0: one per core)"
+                ))
+                .into());
+            }
             let interrupt = interrupt_on_ctrl_c()?;
             let bar = progress_bar(sweep.runs.len(), "{prefix} [{bar:30}] {pos}/{len} runs");
             bar.set_prefix(scene.display().to_string());

@@ -178,7 +178,12 @@ impl Scene {
     /// what spans tables (rates that must divide the physics rate).
     pub fn validate(&self, file: &Path) -> Result<(), SceneError> {
         let at = |e: ParamError| SceneError::at(file, e.key, e.message);
+        // Outputs are NAME.summary.json and the like, and a sweep appends its values: leave
+        // room under the usual 255-byte file-name limit.
         if self.name.is_empty()
+            || self.name == "."
+            || self.name == ".."
+            || self.name.len() > 200
             || self
                 .name
                 .contains(|c: char| c == '/' || c == '\\' || c.is_control())
@@ -186,7 +191,10 @@ impl Scene {
             return Err(SceneError::at(
                 file,
                 "name",
-                format!("got {:?}, expected a file-name-safe name", self.name),
+                format!(
+                    "got {:?}, expected a file-name-safe name of at most 200 bytes",
+                    self.name
+                ),
             ));
         }
         param::positive("duration", self.duration, "(s)").map_err(at)?;
@@ -211,6 +219,16 @@ impl Scene {
         for (table, result) in tables {
             result.map_err(|e| at(e.within(table)))?;
         }
+        if !self.ground_contains_start() {
+            return Err(SceneError::at(
+                file,
+                "initial",
+                format!(
+                    "got ({}, {}) m, expected a start on the ground (|x|, |y| ≤ ground.half_size = {} m)",
+                    self.initial.x, self.initial.y, self.ground.half_size
+                ),
+            ));
+        }
         // Rates must be whole multiples of the physics step.
         let physics_rate = 1.0 / self.physics.dt;
         for (key, rate) in [
@@ -231,6 +249,11 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    fn ground_contains_start(&self) -> bool {
+        let h = self.ground.half_size;
+        self.initial.x.abs() <= h && self.initial.y.abs() <= h
     }
 
     /// Physics steps per control update.

@@ -55,7 +55,7 @@ pub struct PatchSpec {
 impl GroundSpec {
     /// Checks every value against its physical range; keys relative to `[ground]`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        param::non_negative("mu", self.mu, "(friction coefficient)")?;
+        friction_coefficient("mu", self.mu)?;
         kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
         param::positive("half_size", self.half_size, "(m)")?;
         if self.half_size > 1e4 {
@@ -74,7 +74,7 @@ impl GroundSpec {
 
 impl PatchSpec {
     fn validate(&self) -> Result<(), ParamError> {
-        param::non_negative("mu", self.mu, "(friction coefficient)")?;
+        friction_coefficient("mu", self.mu)?;
         kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
         for j in 0..2 {
             param::finite("min", self.min[j])?;
@@ -91,6 +91,19 @@ impl PatchSpec {
         }
         Ok(())
     }
+}
+
+/// A friction coefficient: finite, in [0, 100] (real surfaces are below ≈ 2; the contact
+/// solver works in f32).
+fn friction_coefficient(key: &str, mu: f64) -> Result<(), ParamError> {
+    param::non_negative(key, mu, "(friction coefficient)")?;
+    if mu > 100.0 {
+        return Err(ParamError::new(
+            key,
+            format!("got {mu}, expected a friction coefficient of at most 100"),
+        ));
+    }
+    Ok(())
 }
 
 fn kinetic_at_most_static(

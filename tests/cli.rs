@@ -228,6 +228,23 @@ fn bad_scenes_are_rejected_with_file_and_key() {
         &["ok.toml", "not to the right"],
     );
     rejects(&ok, &["nonsense"], &["ok.toml", "key=value"]);
+    rejects(&ok, &["name=\"..\""], &["ok.toml", "name"]);
+    rejects(
+        &ok,
+        &[&format!("name=\"{}\"", "n".repeat(300))],
+        &["ok.toml", "name"],
+    );
+    rejects(
+        &ok,
+        &["ground.mu=1e38"],
+        &["ok.toml", "ground.mu", "at most 100"],
+    );
+    rejects(
+        &ok,
+        &["physics.tip_angle_deg=200"],
+        &["ok.toml", "tip_angle_deg"],
+    );
+    rejects(&ok, &["initial.x=80"], &["ok.toml", "initial", "ground"]);
     // `check` agrees with `run` and runs nothing.
     let checked = twmr(&["check", ok.to_str().unwrap()]);
     assert!(

@@ -105,6 +105,12 @@ impl PhysicsParams {
             ));
         }
         param::positive("tip_angle_deg", self.tip_angle_deg, "(deg)")?;
+        if self.tip_angle_deg > 180.0 {
+            return Err(ParamError::new(
+                "tip_angle_deg",
+                format!("got {}, expected at most 180°", self.tip_angle_deg),
+            ));
+        }
         param::positive("lift_off_time", self.lift_off_time, "(s)")?;
         param::positive("slip_threshold", self.slip_threshold, "(m/s)")
     }
