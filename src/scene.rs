@@ -49,6 +49,11 @@ pub enum OverrideError {
     /// Not of the form `key=value`.
     #[error("expected key=value, got `{0}`")]
     NotKeyValue(String),
+    /// A control character (a newline, say) in the override.
+    #[error(
+        "got `{0}`, expected key=value without control characters (write \\n inside a TOML string)"
+    )]
+    ControlCharacter(String),
     /// A key below a value that is not a table.
     #[error("`{table}` is not a table, cannot set `{key}`")]
     NotATable {
@@ -281,7 +286,12 @@ impl Scene {
 /// Applies one `key=value` override to the scene table. The value is read as a TOML value
 /// (`0.2`, `true`, `"paper"`, `[1, 2]`); if it does not parse as one it is taken as a string.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), OverrideError> {
-    let not_key_value = || OverrideError::NotKeyValue(assignment.to_string());
+    let not_key_value = || OverrideError::NotKeyValue(assignment.escape_debug().to_string());
+    if assignment.contains(|c: char| c.is_control()) {
+        return Err(OverrideError::ControlCharacter(
+            assignment.escape_debug().to_string(),
+        ));
+    }
     let (key, value) = assignment.split_once('=').ok_or_else(not_key_value)?;
     let key = key.trim();
     let value = value.trim();

@@ -1,0 +1,133 @@
+//! Property-based tests of what users type: the scene parser, `--set` and the URDF loader never
+//! panic, and every error is one line naming the file. Bounded, so that CI stays fast; what a
+//! failure finds is kept below as a regression case.
+
+mod common;
+
+use std::path::Path;
+
+use proptest::prelude::*;
+use twmr_sim::robot::RobotModel;
+use twmr_sim::scene::Scene;
+
+const SCENE: &str = include_str!("../scenes/circle.toml");
+
+/// Scene keys a user might set, with a value from anywhere in TOML's range.
+fn override_strategy() -> impl Strategy<Value = String> {
+    let keys = prop::sample::select(vec![
+        "duration",
+        "name",
+        "ground.mu",
+        "ground.mu_kinetic",
+        "ground.half_size",
+        "ground.patches",
+        "initial.x",
+        "initial.theta",
+        "trajectory.radius",
+        "trajectory.type",
+        "controller.k1",
+        "controller.rate",
+        "controller.velocity_law",
+        "limiter.mode",
+        "physics.dt",
+        "physics.substeps",
+        "physics.warmstart",
+        "record.rate",
+        "robot.urdf",
+        "robot.wheel_shape",
+        "nonsense.deep.key",
+    ]);
+    let values = prop_oneof![
+        any::<f64>().prop_map(|v| format!("{v:e}")),
+        any::<i64>().prop_map(|v| v.to_string()),
+        "[a-z\"\\[\\]{}=.,0-9 ]{0,16}",
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-0.0".to_string()),
+        Just("[{min=[1,2],max=[0,0],mu=0.1}]".to_string()),
+    ];
+    (keys, values).prop_map(|(k, v)| format!("{k}={v}"))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn scene_overrides_never_panic_and_errors_are_one_line(
+        overrides in prop::collection::vec(override_strategy(), 0..4)
+    ) {
+        match Scene::from_str_with_overrides(SCENE, Path::new("scenes/circle.toml"), &overrides) {
+            Ok(scene) => {
+                prop_assert!(scene.duration > 0.0 && scene.physics.dt > 0.0);
+            }
+            Err(e) => {
+                let message = e.to_string();
+                prop_assert!(message.starts_with("scenes/circle.toml"), "{message}");
+                prop_assert_eq!(message.trim_end().lines().count(), 1, "{}", message);
+            }
+        }
+    }
+
+    #[test]
+    fn scene_text_never_panics(text in "[a-z_=\\[\\]{}\"., 0-9\n#]{0,200}") {
+        if let Err(e) = Scene::from_str_with_overrides(&text, Path::new("x.toml"), &[]) {
+            prop_assert!(e.to_string().starts_with("x.toml"));
+        }
+    }
+
+    #[test]
+    fn urdf_numbers_never_panic_the_loader(
+        number in prop_oneof![
+            any::<f64>().prop_map(|v| format!("{v:e}")),
+            Just("nan".to_string()),
+            Just("-inf".to_string()),
+            Just("1e309".to_string()),
+            Just("0".to_string()),
+        ],
+        which in 0usize..40,
+    ) {
+        // Replace the `which`-th number of the URDF by `number`.
+        let good = std::fs::read_to_string("robots/twmr.urdf").unwrap();
+        let mut count = 0;
+        let mut out = String::new();
+        let mut rest = good.as_str();
+        while let Some(i) = rest.find('"') {
+            let (head, tail) = rest.split_at(i + 1);
+            out.push_str(head);
+            let j = tail.find('"').unwrap_or(0);
+            let value = &tail[..j];
+            let numeric = !value.is_empty() && value.split_whitespace().all(|v| v.parse::<f64>().is_ok());
+            if numeric && count == which {
+                out.push_str(&number);
+            } else {
+                out.push_str(value);
+            }
+            if numeric {
+                count += 1;
+            }
+            out.push('"');
+            rest = &tail[(j + 1).min(tail.len())..];
+        }
+        out.push_str(rest);
+        let dir = tempfile::tempdir().unwrap();
+        let urdf = dir.path().join("r.urdf");
+        std::fs::write(&urdf, out).unwrap();
+        let scene = common::scene("scenes/circle.toml", &[]);
+        if let Err(e) = RobotModel::load(&scene.robot, &urdf) {
+            prop_assert_eq!(e.to_string().lines().count(), 1);
+        }
+    }
+}
+
+#[test]
+fn an_override_with_a_newline_is_one_line_error() {
+    let e = Scene::from_str_with_overrides(
+        SCENE,
+        Path::new("scenes/circle.toml"),
+        &["name=\"a\nb\"".to_string()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains("control characters"), "{e}");
+}
