@@ -175,6 +175,11 @@ impl Scene {
         if scene.robot.urdf.is_relative() {
             scene.robot.urdf = base.join(&scene.robot.urdf);
         }
+        for dir in &mut scene.robot.package_dirs {
+            if dir.is_relative() {
+                *dir = base.join(&*dir);
+            }
+        }
         scene.validate(path)?;
         Ok(scene)
     }

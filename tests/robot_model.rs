@@ -300,3 +300,104 @@ fn wheel_joints_without_limits_run_when_the_scene_states_the_motors() {
         assert_eq!((w.peak_torque, w.max_speed), (4.0, 25.0));
     }
 }
+
+/// An ASCII STL of a box of half extents (hx, hy, hz), 12 triangles.
+fn box_stl(hx: f64, hy: f64, hz: f64) -> String {
+    let v = |i: usize| {
+        [
+            if i & 1 == 0 { -hx } else { hx },
+            if i & 2 == 0 { -hy } else { hy },
+            if i & 4 == 0 { -hz } else { hz },
+        ]
+    };
+    let faces = [
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    let mut s = String::from("solid box\n");
+    for f in faces {
+        s.push_str("facet normal 0 0 0\nouter loop\n");
+        for i in f {
+            let p = v(i);
+            s.push_str(&format!("vertex {} {} {}\n", p[0], p[1], p[2]));
+        }
+        s.push_str("endloop\nendfacet\n");
+    }
+    s + "endsolid box\n"
+}
+
+#[test]
+fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
+    use twmr_sim::robot::VisualGeometry;
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = dir.path().join("other").join("meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    std::fs::write(meshes.join("base.stl"), box_stl(0.13, 0.1, 0.03)).unwrap();
+    let urdf = dir.path().join("other.urdf");
+    // The base's mesh resolves; the wheel's (a .dae) does not and falls back with a warning; a
+    // path that climbs out of its package is never opened.
+    let text = OTHER_ROBOT.replace(
+        r#"<link name="camera_link">"#,
+        r#"<link name="camera_link"><visual><geometry><mesh filename="package://other/../../../etc/passwd"/></geometry></visual>"#,
+    );
+    std::fs::write(&urdf, text).unwrap();
+    let scene = common::scene(
+        "scenes/circle.toml",
+        &[
+            &format!("robot.urdf={:?}", urdf.to_str().unwrap()),
+            &format!("robot.package_dirs=[{:?}]", dir.path().to_str().unwrap()),
+            "robot.wheel_left_joint=\"left_wheel_hinge\"",
+            "robot.wheel_right_joint=\"right_wheel_hinge\"",
+            "robot.caster_link=\"skid\"",
+            "duration=0.5",
+        ],
+    );
+    let model = RobotModel::load(&scene.robot, &scene.robot.urdf).unwrap();
+    let meshes_drawn: Vec<_> = model
+        .bodies
+        .iter()
+        .flat_map(|b| &b.visuals)
+        .filter_map(|v| match &v.geometry {
+            VisualGeometry::Mesh(m) => Some(m.path.clone()),
+            VisualGeometry::Shape(_) => None,
+        })
+        .collect();
+    assert_eq!(meshes_drawn.len(), 1, "{meshes_drawn:?}");
+    assert!(meshes_drawn[0].ends_with("other/meshes/base.stl"));
+    assert!(
+        model.warnings.iter().any(|w| w.contains("wheel.dae")),
+        "{:?}",
+        model.warnings
+    );
+    assert!(
+        model.warnings.iter().any(|w| w.contains("passwd")),
+        "{:?}",
+        model.warnings
+    );
+    // The recording holds the mesh as an Asset3D.
+    let (report, _out) = common::run_with_outputs(&scene, twmr_sim::runner::RunOptions::default());
+    let mut f = std::fs::File::open(report.rrd_path.unwrap()).unwrap();
+    let stores =
+        rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::COMPACTION_DISABLED, &mut f)
+            .expect("the recording decodes");
+    let has_asset = stores.values().any(|store| {
+        store.iter_physical_chunks().any(|c| {
+            c.entity_path()
+                .to_string()
+                .starts_with(&format!("/world/robot/{}/visual", model.bodies[0].name))
+                && c.component_descriptors()
+                    .any(|d| d.to_string().contains("Asset3D"))
+        })
+    });
+    assert!(has_asset, "no Asset3D under the chassis");
+}

@@ -2,13 +2,14 @@
 //! collision and visual shapes carried over as primitives.
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::error::UrdfProblem;
 use super::model::parallel_axis;
 use super::urdf::unphysical_origin;
-use super::{BodyModel, ColliderModel, Shape, VisualModel};
+use super::{BodyModel, ColliderModel, MeshFile, Shape, VisualGeometry, VisualModel};
 
 pub(super) fn rgba(c: &[f64; 4]) -> [f32; 4] {
     [c[0] as f32, c[1] as f32, c[2] as f32, c[3] as f32]
@@ -48,11 +49,14 @@ fn shape_of(g: &urdf_rs::Geometry) -> Option<Shape> {
 /// Rolling radius and width of a wheel body: its first cylinder (axis along the spin axis) or
 /// sphere, among colliders first, then visuals.
 pub(super) fn wheel_size(body: &BodyModel, axis_in_body: &Vector3<f64>) -> Option<(f64, f64)> {
-    let candidates = body
-        .colliders
-        .iter()
-        .map(|c| (&c.shape, &c.pose))
-        .chain(body.visuals.iter().map(|v| (&v.shape, &v.pose)));
+    let candidates =
+        body.colliders
+            .iter()
+            .map(|c| (&c.shape, &c.pose))
+            .chain(body.visuals.iter().filter_map(|v| match &v.geometry {
+                VisualGeometry::Shape(shape) => Some((shape, &v.pose)),
+                VisualGeometry::Mesh(_) => None,
+            }));
     for (shape, pose) in candidates {
         match *shape {
             Shape::Cylinder {
@@ -100,6 +104,7 @@ impl BodyBuilder {
         link: &urdf_rs::Link,
         pose_in_body: &Isometry3<f64>,
         materials: &HashMap<&str, [f32; 4]>,
+        meshes: &MeshResolver,
         warnings: &mut Vec<String>,
     ) -> Result<(), UrdfProblem> {
         self.model.links.push(link.name.clone());
@@ -169,23 +174,39 @@ impl BodyBuilder {
                         .or_else(|| materials.get(m.name.as_str()).copied())
                 })
                 .unwrap_or([0.6, 0.6, 0.6, 1.0]);
-            match shape_of(&v.geometry) {
-                Some(shape) => self.model.visuals.push(VisualModel {
+            let pose = pose_in_body * origin(&v.origin)?;
+            if let Some(shape) = shape_of(&v.geometry) {
+                self.model.visuals.push(VisualModel {
                     link: link.name.clone(),
-                    pose: pose_in_body * origin(&v.origin)?,
-                    shape,
+                    pose,
+                    geometry: VisualGeometry::Shape(shape),
+                    rgba: color,
+                });
+                continue;
+            }
+            let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
+                continue;
+            };
+            match meshes.resolve(filename) {
+                Some(path) => self.model.visuals.push(VisualModel {
+                    link: link.name.clone(),
+                    pose,
+                    geometry: VisualGeometry::Mesh(MeshFile {
+                        path,
+                        scale: scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0)),
+                    }),
                     rgba: color,
                 }),
                 None => {
                     warnings.push(format!(
-                        "link `{}`: mesh visuals are not drawn, showing its collision shapes instead",
+                        "link `{}`: mesh `{filename}` not found (robot.package_dirs, ROS_PACKAGE_PATH) or not STL/OBJ/glTF: showing its collision shapes instead",
                         link.name
                     ));
                     for (shape, pose) in &collision_shapes {
                         self.model.visuals.push(VisualModel {
                             link: link.name.clone(),
                             pose: *pose,
-                            shape: shape.clone(),
+                            geometry: VisualGeometry::Shape(shape.clone()),
                             rgba: color,
                         });
                     }
@@ -209,5 +230,61 @@ impl BodyBuilder {
             self.model.inertia = inertia;
         }
         self.model
+    }
+}
+
+/// Finds the files of URDF mesh paths: `package://NAME/REST` in the scene's package
+/// directories, then `ROS_PACKAGE_PATH`'s (each a package named NAME, or a directory holding
+/// one); `file://PATH`; a plain path relative to the URDF. Only STL, OBJ, glTF and GLB (what
+/// Rerun's `Asset3D` draws), and never a path that leaves its package.
+#[derive(Debug, Clone)]
+pub(super) struct MeshResolver {
+    urdf_dir: PathBuf,
+    package_dirs: Vec<PathBuf>,
+}
+
+impl MeshResolver {
+    pub(super) fn new(urdf: &std::path::Path, package_dirs: &[PathBuf]) -> Self {
+        let mut dirs = package_dirs.to_vec();
+        if let Ok(ros) = std::env::var("ROS_PACKAGE_PATH") {
+            dirs.extend(ros.split(':').filter(|d| !d.is_empty()).map(PathBuf::from));
+        }
+        MeshResolver {
+            urdf_dir: urdf
+                .parent()
+                .unwrap_or(std::path::Path::new("."))
+                .to_path_buf(),
+            package_dirs: dirs,
+        }
+    }
+
+    pub(super) fn resolve(&self, filename: &str) -> Option<PathBuf> {
+        let drawable = |p: &std::path::Path| {
+            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
+                matches!(
+                    e.to_ascii_lowercase().as_str(),
+                    "stl" | "obj" | "gltf" | "glb"
+                )
+            })
+        };
+        // Inside `root`, after following `..` and links.
+        let within = |root: &std::path::Path, rest: &str| -> Option<PathBuf> {
+            let root = root.canonicalize().ok()?;
+            let path = root.join(rest).canonicalize().ok()?;
+            (path.starts_with(&root) && path.is_file() && drawable(&path)).then_some(path)
+        };
+        if let Some(rest) = filename.strip_prefix("package://") {
+            let (name, rest) = rest.split_once('/')?;
+            return self.package_dirs.iter().find_map(|dir| {
+                let named = dir.file_name().is_some_and(|n| n == name);
+                (if named { within(dir, rest) } else { None })
+                    .or_else(|| within(&dir.join(name), rest))
+            });
+        }
+        if let Some(path) = filename.strip_prefix("file://") {
+            let path = PathBuf::from(path);
+            return (path.is_file() && drawable(&path)).then_some(path);
+        }
+        within(&self.urdf_dir, filename)
     }
 }

@@ -12,7 +12,7 @@ mod urdf;
 pub use error::{RobotError, UrdfProblem};
 pub use loads::LoadModel;
 pub use model::{
-    BodyModel, CHASSIS, CasterModel, ColliderModel, RobotModel, Shape, Side, VisualModel,
-    WheelModel,
+    BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, Side,
+    VisualGeometry, VisualModel, WheelModel,
 };
 pub use spec::{RobotSpec, WheelShape};

@@ -94,10 +94,29 @@ pub struct VisualModel {
     pub link: String,
     /// Pose in the body frame.
     pub pose: Isometry3<f64>,
-    /// The shape (a mesh in the URDF falls back to the link's collision primitive).
-    pub shape: Shape,
+    /// What to draw.
+    pub geometry: VisualGeometry,
     /// RGBA colour, 0..1.
     pub rgba: [f32; 4],
+}
+
+/// The geometry of a visual.
+#[derive(Debug, Clone)]
+pub enum VisualGeometry {
+    /// A primitive (a mesh whose file does not resolve falls back to the link's collision
+    /// primitives).
+    Shape(Shape),
+    /// A mesh file (STL, OBJ, glTF or GLB) found on disk.
+    Mesh(MeshFile),
+}
+
+/// A mesh file of a visual.
+#[derive(Debug, Clone)]
+pub struct MeshFile {
+    /// The file, resolved (`package://` through the scene's package directories).
+    pub path: PathBuf,
+    /// The URDF `scale` per axis.
+    pub scale: Vector3<f64>,
 }
 
 /// One rigid body of the robot: a link and everything fixed to it.

@@ -19,6 +19,10 @@ pub struct RobotSpec {
     pub wheel_left_joint: String,
     /// The passive caster's link.
     pub caster_link: String,
+    /// Directories where `package://NAME/...` mesh paths are looked for (each either a package
+    /// named NAME or a directory holding packages), relative to the scene file; then the
+    /// `ROS_PACKAGE_PATH` environment variable.
+    pub package_dirs: Vec<PathBuf>,
     /// Collision shape of the wheels in the physics.
     pub wheel_shape: WheelShape,
     /// Motor peak torque of both wheels (N·m); absent: the wheel joints' `<limit effort>`. Stock
@@ -40,6 +44,7 @@ impl Default for RobotSpec {
             wheel_right_joint: "wheel_right_joint".into(),
             wheel_left_joint: "wheel_left_joint".into(),
             caster_link: "caster_link".into(),
+            package_dirs: Vec::new(),
             wheel_shape: WheelShape::Ball,
             motor_peak_torque: None,
             motor_no_load_speed: None,

@@ -11,7 +11,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Unit, Vector3};
 
 use super::error::{RobotError, UrdfProblem};
-use super::links::{BodyBuilder, pose, rgba, wheel_size};
+use super::links::{BodyBuilder, MeshResolver, pose, rgba, wheel_size};
 use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, Side, WheelModel};
 
 impl RobotModel {
@@ -43,7 +43,11 @@ impl RobotModel {
             path: urdf_path.to_path_buf(),
             problem,
         };
-        let reader = UrdfReader::new(robot, spec);
+        let reader = UrdfReader::new(
+            robot,
+            spec,
+            MeshResolver::new(urdf_path, &spec.package_dirs),
+        );
         reader.check_tree().map_err(error)?;
         reader.check_names().map_err(error)?;
         let root = reader.root().map_err(error)?;
@@ -157,16 +161,18 @@ struct UrdfReader<'a> {
     spec: &'a RobotSpec,
     links: HashMap<&'a str, &'a urdf_rs::Link>,
     materials: HashMap<&'a str, [f32; 4]>,
+    meshes: MeshResolver,
 }
 
 /// Wheel joint name → index of the body it starts.
 type WheelBodies<'a> = HashMap<&'a str, usize>;
 
 impl<'a> UrdfReader<'a> {
-    fn new(robot: &'a urdf_rs::Robot, spec: &'a RobotSpec) -> Self {
+    fn new(robot: &'a urdf_rs::Robot, spec: &'a RobotSpec, meshes: MeshResolver) -> Self {
         UrdfReader {
             robot,
             spec,
+            meshes,
             links: robot.links.iter().map(|l| (l.name.as_str(), l)).collect(),
             materials: robot
                 .materials
@@ -319,7 +325,13 @@ impl<'a> UrdfReader<'a> {
                 .links
                 .get(p.link)
                 .ok_or_else(|| UrdfProblem::UnknownLink(p.link.to_string()))?;
-            bodies[p.body].add_link(link, &p.pose_in_body, &self.materials, warnings)?;
+            bodies[p.body].add_link(
+                link,
+                &p.pose_in_body,
+                &self.materials,
+                &self.meshes,
+                warnings,
+            )?;
             for joint in self.robot.joints.iter().filter(|j| j.parent.link == p.link) {
                 let origin = pose(&joint.origin)
                     .ok_or_else(|| unphysical_origin(&format!("joint `{}`", joint.name)))?;

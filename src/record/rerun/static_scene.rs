@@ -8,7 +8,7 @@ use rerun::blueprint::{
 use rerun::{Color, RecordingStream};
 
 use super::TIMELINE;
-use crate::robot::{RobotModel, Shape};
+use crate::robot::{RobotModel, Shape, VisualGeometry};
 use crate::surface::SurfaceMap;
 
 /// Plots of the recording: (entity under `plots/`, view title).
@@ -85,10 +85,10 @@ pub(super) fn log_robot(
     for body in &model.bodies {
         let entity = format!("world/robot/{}", body.name);
         for (k, visual) in body.visuals.iter().enumerate() {
-            log_shape(
+            log_visual(
                 stream,
                 &format!("{entity}/visual_{k}"),
-                &visual.shape,
+                &visual.geometry,
                 &visual.pose,
                 color(visual.rgba),
             )?;
@@ -105,10 +105,10 @@ pub(super) fn log_ghost(stream: &RecordingStream, model: &RobotModel) -> anyhow:
         for (k, visual) in body.visuals.iter().enumerate() {
             let mut rgba = visual.rgba;
             rgba[3] = 0.3;
-            log_shape(
+            log_visual(
                 stream,
                 &format!("world/twin/body_{b}_{k}"),
-                &visual.shape,
+                &visual.geometry,
                 &(body.pose_in_chassis * visual.pose),
                 color(rgba),
             )?;
@@ -167,6 +167,35 @@ pub(super) fn log_reference(
         .with_colors([Color::from_rgb(230, 60, 60)]),
     )?;
     Ok(())
+}
+
+/// A visual: a primitive, or a mesh file drawn as an `Asset3D` under its own transform.
+fn log_visual(
+    stream: &RecordingStream,
+    entity: &str,
+    geometry: &VisualGeometry,
+    pose: &Isometry3<f64>,
+    color: Color,
+) -> anyhow::Result<()> {
+    match geometry {
+        VisualGeometry::Shape(shape) => log_shape(stream, entity, shape, pose, color),
+        VisualGeometry::Mesh(mesh) => {
+            use anyhow::Context;
+            stream.log_static(
+                entity,
+                &rerun::Transform3D::from_translation_rotation_scale(
+                    p3(&pose.translation.vector),
+                    quat(&pose.rotation),
+                    rerun::Scale3D::from(p3(&mesh.scale)),
+                ),
+            )?;
+            let asset = rerun::Asset3D::from_file_path(&mesh.path)
+                .with_context(|| format!("cannot read mesh {}", mesh.path.display()))?
+                .with_albedo_factor(color.0);
+            stream.log_static(entity, &asset)?;
+            Ok(())
+        }
+    }
 }
 
 fn log_shape(
