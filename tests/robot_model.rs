@@ -350,6 +350,12 @@ fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
         r#"<link name="camera_link">"#,
         r#"<link name="camera_link"><visual><geometry><mesh filename="package://other/../../../etc/passwd"/></geometry></visual>"#,
     );
+    // The skid's collision box becomes the convex hull of a scaled STL (0.026 × 0.03 × 0.02 m).
+    let text = text.replace(
+        r#"<collision><geometry><box size="0.03 0.03 0.02"/></geometry></collision>"#,
+        r#"<collision><geometry><mesh filename="package://other/meshes/base.stl" scale="0.1 0.15 0.3333"/></geometry></collision>"#,
+    );
+    assert!(text.contains("scale=\"0.1 0.15"));
     std::fs::write(&urdf, text).unwrap();
     let scene = common::scene(
         "scenes/circle.toml",
@@ -384,8 +390,25 @@ fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
         "{:?}",
         model.warnings
     );
+    // The skid touches the ground with its hull: its lowest point is 0.01 m below its origin.
+    let hull = model.bodies[0]
+        .colliders
+        .iter()
+        .find(|c| c.link == "skid")
+        .expect("the skid has a collider");
+    assert!(matches!(
+        hull.shape,
+        twmr_sim::robot::Shape::ConvexHull { .. }
+    ));
+    let skid_z = -0.04 + 0.05; // skid origin in the chassis frame (base_link at z = 0.05 above the footprint)
+    assert!(
+        (model.caster.contact_in_chassis.z - (skid_z - 0.01)).abs() < 1e-5,
+        "caster contact {:?}",
+        model.caster.contact_in_chassis
+    );
     // The recording holds the mesh as an Asset3D.
     let (report, _out) = common::run_with_outputs(&scene, twmr_sim::runner::RunOptions::default());
+    assert_eq!(report.summary.status, twmr_sim::sample::Status::Completed);
     let mut f = std::fs::File::open(report.rrd_path.unwrap()).unwrap();
     let stores =
         rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::COMPACTION_DISABLED, &mut f)

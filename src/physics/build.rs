@@ -33,6 +33,13 @@ pub(super) fn collider_for(shape: &Shape, pose: &Isometry3<f64>) -> ColliderBuil
             half_length,
         } => ColliderBuilder::capsule_y(half_length as f32, radius as f32)
             .position(to_pose(&(pose * y_to_z))),
+        Shape::ConvexHull { ref points } => {
+            let points: Vec<Vec3> = points.iter().map(to_vec3).collect();
+            // The robot model only keeps hulls parry could build (`robot::links`).
+            ColliderBuilder::convex_hull(&points)
+                .unwrap_or_else(|| ColliderBuilder::ball(1e-3))
+                .position(to_pose(pose))
+        }
     }
 }
 

@@ -157,10 +157,21 @@ impl BodyBuilder {
                         shape,
                     });
                 }
-                None => warnings.push(format!(
-                    "link `{}`: mesh collision shapes are not supported, ignored",
-                    link.name
-                )),
+                None => match mesh_hull(&c.geometry, meshes) {
+                    Some(shape) => {
+                        let pose = pose_in_body * origin(&c.origin)?;
+                        collision_shapes.push((shape.clone(), pose));
+                        self.model.colliders.push(ColliderModel {
+                            link: link.name.clone(),
+                            pose,
+                            shape,
+                        });
+                    }
+                    None => warnings.push(format!(
+                        "link `{}`: mesh collision shape not found or not an STL (robot.package_dirs, ROS_PACKAGE_PATH): ignored",
+                        link.name
+                    )),
+                },
             }
         }
         for v in &link.visual {
@@ -231,6 +242,48 @@ impl BodyBuilder {
         }
         self.model
     }
+}
+
+/// The convex hull of an STL mesh collision shape (scaled), through parry3d; `None` if the mesh
+/// does not resolve, is not an STL, or has no volume.
+fn mesh_hull(geometry: &urdf_rs::Geometry, meshes: &MeshResolver) -> Option<Shape> {
+    let urdf_rs::Geometry::Mesh { filename, scale } = geometry else {
+        return None;
+    };
+    let path = meshes.resolve(filename)?;
+    if !path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("stl"))
+    {
+        return None;
+    }
+    let mut file = std::fs::File::open(&path).ok()?;
+    let mesh = stl_io::read_stl(&mut file).ok()?;
+    let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
+    let points: Vec<parry3d::math::Vector> = mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            parry3d::math::Vector::new(
+                (v[0] as f64 * scale.x) as f32,
+                (v[1] as f64 * scale.y) as f32,
+                (v[2] as f64 * scale.z) as f32,
+            )
+        })
+        .collect();
+    if points.len() < 4 {
+        return None;
+    }
+    let (hull, faces) = parry3d::transformation::convex_hull(&points);
+    if faces.is_empty() || parry3d::shape::SharedShape::convex_hull(&hull).is_none() {
+        return None;
+    }
+    Some(Shape::ConvexHull {
+        points: hull
+            .iter()
+            .map(|p| Vector3::new(p.x as f64, p.y as f64, p.z as f64))
+            .collect(),
+    })
 }
 
 /// Finds the files of URDF mesh paths: `package://NAME/REST` in the scene's package

@@ -35,6 +35,11 @@ pub enum Shape {
         /// Radius (m).
         radius: f64,
     },
+    /// The convex hull of a mesh's vertices (scaled, in the shape's frame) (m).
+    ConvexHull {
+        /// The hull's vertices.
+        points: Vec<Vector3<f64>>,
+    },
 }
 
 impl Shape {
@@ -42,9 +47,13 @@ impl Shape {
     pub(crate) fn lowest_z(&self, pose: &Isometry3<f64>) -> f64 {
         let centre = pose.translation.vector;
         let down = pose.rotation.inverse() * Vector3::new(0.0, 0.0, -1.0);
-        match *self {
-            Shape::Sphere { radius } => centre.z - radius,
-            Shape::Box { half_extents } => {
+        match self {
+            Shape::ConvexHull { points } => points
+                .iter()
+                .map(|p| (pose * nalgebra::Point3::from(*p)).z)
+                .fold(f64::INFINITY, f64::min),
+            &Shape::Sphere { radius } => centre.z - radius,
+            &Shape::Box { half_extents } => {
                 let support = Vector3::new(
                     half_extents.x * down.x.signum(),
                     half_extents.y * down.y.signum(),
@@ -52,11 +61,11 @@ impl Shape {
                 );
                 (pose * nalgebra::Point3::from(support)).z
             }
-            Shape::Cylinder {
+            &Shape::Cylinder {
                 radius,
                 half_length,
             }
-            | Shape::Capsule {
+            | &Shape::Capsule {
                 radius,
                 half_length,
             } => {

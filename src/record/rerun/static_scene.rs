@@ -208,6 +208,16 @@ fn log_shape(
     let centre = p3(&pose.translation.vector);
     let q = quat(&pose.rotation);
     match *shape {
+        Shape::ConvexHull { ref points } => stream.log_static(
+            entity,
+            &rerun::Points3D::new(
+                points
+                    .iter()
+                    .map(|p| p3(&(pose * nalgebra::Point3::from(*p)).coords)),
+            )
+            .with_radii([0.004])
+            .with_colors([color]),
+        )?,
         Shape::Box { half_extents } => stream.log_static(
             entity,
             &rerun::Boxes3D::from_half_sizes([p3(&half_extents)])
