@@ -96,6 +96,7 @@ impl RerunRecorder {
         static_scene::log_reference(&stream, &reference)?;
         static_scene::log_ground(&stream, surface, &reference, setup.start)?;
         let body_entities = static_scene::log_robot(&stream, model)?;
+        static_scene::log_close_up_frame(&stream, model, &body_entities[CHASSIS])?;
         let ghost = if setup.analytic {
             static_scene::log_ghost(&stream, model)?;
             Some(Ghost {

@@ -98,6 +98,33 @@ pub(super) fn log_robot(
     Ok(body_entities)
 }
 
+/// An invisible box around the robot, twice its size, under the chassis: the close-up view frames
+/// its content, so that the robot sits in the middle with room for its contact-force arrows
+/// whatever its size.
+pub(super) fn log_close_up_frame(
+    stream: &RecordingStream,
+    model: &RobotModel,
+    chassis_entity: &str,
+) -> anyhow::Result<()> {
+    let q = model.q_in_chassis;
+    let reach = model
+        .wheels
+        .iter()
+        .map(|w| (w.centre_in_chassis - q).norm() + w.radius)
+        .chain(std::iter::once(
+            (model.caster.contact_in_chassis - q).norm(),
+        ))
+        .fold(0.0, f64::max);
+    let half = (2.0 * reach) as f32;
+    stream.log_static(
+        format!("{chassis_entity}/close_up_frame"),
+        &rerun::Boxes3D::from_centers_and_half_sizes([p3(&q)], [[half, half, half / 2.0]])
+            .with_colors([Color::from_unmultiplied_rgba(0, 0, 0, 0)])
+            .with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    Ok(())
+}
+
 /// The analytic twin as a translucent ghost under `world/twin`: every body drawn where it sits
 /// at rest in the chassis frame, to be moved with the twin's planar pose.
 pub(super) fn log_ghost(stream: &RecordingStream, model: &RobotModel) -> anyhow::Result<()> {
