@@ -194,13 +194,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             rrd,
             compare,
         } => {
-            let variations = input(
-                variations
-                    .iter()
-                    .map(|v| Variation::parse(v))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
-            )?;
+            let variations = parse_variations(&scene, &variations)?;
             if compare {
                 overrides.push("analytic.enabled=true".into());
             }
@@ -250,13 +244,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             csv,
         } => {
             if let Some(csv) = csv {
-                let variations = input(
-                    variations
-                        .iter()
-                        .map(|v| Variation::parse(v))
-                        .collect::<Result<Vec<_>, _>>()
-                        .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
-                )?;
+                let variations = parse_variations(&scene, &variations)?;
                 let out = csv.parent().unwrap_or(std::path::Path::new("."));
                 let plan = input(Sweep::plan(&scene, &overrides, &variations, out))?;
                 let bar = progress_bar(plan.runs.len(), "bench [{bar:30}] {pos}/{len} runs");
@@ -325,6 +313,17 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// The `--vary` arguments of a command on `scene`; a bad one is bad input.
+fn parse_variations(scene: &std::path::Path, specs: &[String]) -> anyhow::Result<Vec<Variation>> {
+    input(
+        specs
+            .iter()
+            .map(|v| Variation::parse(v))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
+    )
 }
 
 /// `LABEL=X,Y` of `plot --point`.

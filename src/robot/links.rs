@@ -147,32 +147,21 @@ impl BodyBuilder {
         }
         let mut collision_shapes = Vec::new();
         for c in &link.collision {
-            match shape_of(&c.geometry) {
-                Some(shape) => {
-                    let pose = pose_in_body * origin(&c.origin)?;
-                    collision_shapes.push((shape.clone(), pose));
-                    self.model.colliders.push(ColliderModel {
-                        link: link.name.clone(),
-                        pose,
-                        shape,
-                    });
-                }
-                None => match mesh_hull(&c.geometry, meshes) {
-                    Some(shape) => {
-                        let pose = pose_in_body * origin(&c.origin)?;
-                        collision_shapes.push((shape.clone(), pose));
-                        self.model.colliders.push(ColliderModel {
-                            link: link.name.clone(),
-                            pose,
-                            shape,
-                        });
-                    }
-                    None => warnings.push(format!(
-                        "link `{}`: mesh collision shape not found or not an STL (robot.package_dirs, ROS_PACKAGE_PATH): ignored",
-                        link.name
-                    )),
-                },
-            }
+            let Some(shape) = shape_of(&c.geometry).or_else(|| mesh_hull(&c.geometry, meshes))
+            else {
+                warnings.push(format!(
+                    "link `{}`: mesh collision shape not found or not an STL (robot.package_dirs, ROS_PACKAGE_PATH): ignored",
+                    link.name
+                ));
+                continue;
+            };
+            let pose = pose_in_body * origin(&c.origin)?;
+            collision_shapes.push((shape.clone(), pose));
+            self.model.colliders.push(ColliderModel {
+                link: link.name.clone(),
+                pose,
+                shape,
+            });
         }
         for v in &link.visual {
             let color = v
