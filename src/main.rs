@@ -411,8 +411,12 @@ fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
     if args.print_summary {
         println!("{}", serde_json::to_string_pretty(s)?);
     }
-    Ok(match s.status {
+    Ok(match &s.status {
         Status::Interrupted => ExitCode::from(130),
+        Status::RecordingFailed(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
         _ => ExitCode::SUCCESS,
     })
 }

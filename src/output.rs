@@ -29,7 +29,12 @@ impl PartialFile {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let temp = tempfile::Builder::new()
+        let mut builder = tempfile::Builder::new();
+        // Outputs get the usual mode of a new file (0o666 less the umask), not a temporary
+        // file's 0o600: results on a shared machine stay readable by the group.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let temp = builder
             .prefix(&format!(".{name}."))
             .suffix(".partial")
             .tempfile_in(dir)
@@ -124,6 +129,15 @@ mod tests {
         let temp = dropped.partial().to_path_buf();
         drop(dropped);
         assert!(!temp.exists(), "an uncommitted temporary file stays behind");
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            // Same mode as any new file (the umask applied), not a temporary file's 0o600.
+            let reference = dir.path().join("reference");
+            std::fs::write(&reference, "").unwrap();
+            let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode();
+            assert_eq!(mode(&out), mode(&reference));
+        }
         assert_eq!(std::fs::read_to_string(&out).unwrap(), "new");
     }
 }

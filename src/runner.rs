@@ -10,7 +10,7 @@ use anyhow::Context;
 
 use crate::metrics::{Metrics, SlipComparison};
 use crate::output::{PartialFile, commit_run};
-use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks};
+use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
 use crate::scene::Scene;
@@ -162,7 +162,10 @@ impl Recorders {
             .then(|| PartialFile::new(&paths.csv))
             .transpose()?;
         let sinks = RerunSinks {
-            file: rrd_file.as_ref().map(|f| f.partial().to_path_buf()),
+            file: rrd_file.as_ref().map(|f| RrdTarget {
+                write_to: f.partial().to_path_buf(),
+                name: f.path().to_path_buf(),
+            }),
             connect: options.connect.clone(),
             spawn: options.spawn,
         };
@@ -194,10 +197,13 @@ impl Recorders {
     }
 
     /// Records a sample if it falls on the record rate (or is the last).
-    fn push(&mut self, sample: &Sample) -> anyhow::Result<()> {
+    fn push(&mut self, sample: &Sample) -> Result<(), Stop> {
         if sample.step.is_multiple_of(self.every) || sample.last {
             if let Some(r) = self.rerun.as_mut() {
                 r.push(sample)?;
+                if let Some(e) = r.file_error() {
+                    return Err(Stop::RecordingFailed(e));
+                }
             }
             if let Some(c) = self.csv.as_mut() {
                 c.push(sample)?;
@@ -207,16 +213,22 @@ impl Recorders {
     }
 
     /// Finishes both files (the recording gets its footer whatever happened); their
-    /// temporary files come back to be committed with the rest of the run.
+    /// temporary files come back to be committed with the rest of the run. A recording that
+    /// could not be written is left out (its error in [`Recorded::rrd_error`]), so that the
+    /// CSV and the summary are still written.
     fn finish(self) -> anyhow::Result<Recorded> {
         let rerun_done = self.rerun.map(RerunRecorder::finish).transpose();
         let csv_done = self.csv.map(CsvRecorder::finish).transpose();
-        let warnings: Vec<String> = rerun_done?.flatten().into_iter().collect();
+        let (rrd, warnings, rrd_error) = match rerun_done {
+            Ok(warning) => (self.rrd_file, warning.flatten().into_iter().collect(), None),
+            Err(e) => (None, Vec::new(), Some(format!("{e:#}"))),
+        };
         csv_done?;
         Ok(Recorded {
-            rrd: self.rrd_file,
+            rrd,
             csv: self.csv_file,
             warnings,
+            rrd_error,
         })
     }
 }
@@ -226,6 +238,21 @@ struct Recorded {
     rrd: Option<PartialFile>,
     csv: Option<PartialFile>,
     warnings: Vec<String>,
+    /// Why the recording could not be written.
+    rrd_error: Option<String>,
+}
+
+/// Why a run stopped before its end.
+enum Stop {
+    /// The `.rrd` file could not be written (the message names it and the OS error).
+    RecordingFailed(String),
+    Failed(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Stop {
+    fn from(e: anyhow::Error) -> Self {
+        Stop::Failed(e)
+    }
 }
 
 /// Runs a scene to the end (or until `interrupt` is set) and writes its outputs;
@@ -258,7 +285,7 @@ pub fn run_scene(
         .analytic
         .enabled
         .then(|| SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion()));
-    let result = sim.run(interrupt, |sample| -> anyhow::Result<()> {
+    let result = sim.run(interrupt, |sample| -> Result<(), Stop> {
         metrics.add(sample);
         if let Some(c) = comparison.as_mut() {
             c.add(sample);
@@ -274,12 +301,21 @@ pub fn run_scene(
         Ok(())
     });
     let finished = recorders.finish();
-    let status: Status = result?;
+    let status: Status = match result {
+        Ok(status) => status,
+        // Ends the run promptly; the CSV and the summary are still written.
+        Err(Stop::RecordingFailed(e)) => Status::RecordingFailed(e),
+        Err(Stop::Failed(e)) => return Err(e),
+    };
     let recorded = finished?;
+    let status = match (&recorded.rrd_error, status) {
+        (Some(e), Status::Completed | Status::Interrupted) => Status::RecordingFailed(e.clone()),
+        (_, status) => status,
+    };
 
     let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
     let mut files: Vec<PartialFile> = recorded.rrd.into_iter().chain(recorded.csv).collect();
-    let rrd_written = options.rrd;
+    let rrd_written = options.rrd && recorded.rrd_error.is_none();
     let csv_written = options.csv;
     if let Some(c) = &comparison {
         let file = PartialFile::new(&paths.compare)?;

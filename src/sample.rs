@@ -21,18 +21,22 @@ pub enum Status {
     TippedOver(String),
     /// The state became non-finite or left the ground.
     Diverged(String),
-    /// Stopped by the user (Ctrl-C).
+    /// Stopped by the user (Ctrl-C, SIGTERM, SIGHUP).
     Interrupted,
+    /// Ended early because its recording could not be written (the reason names the file and
+    /// the OS error); the run's other outputs were written.
+    RecordingFailed(String),
 }
 
 impl Status {
-    /// Short name: `completed`, `tipped_over`, `diverged`, `interrupted`.
+    /// Short name: `completed`, `tipped_over`, `diverged`, `interrupted`, `recording_failed`.
     pub fn name(&self) -> &'static str {
         match self {
             Status::Completed => "completed",
             Status::TippedOver(_) => "tipped_over",
             Status::Diverged(_) => "diverged",
             Status::Interrupted => "interrupted",
+            Status::RecordingFailed(_) => "recording_failed",
         }
     }
 }

@@ -6,7 +6,7 @@ pub mod csv_log;
 pub mod rerun;
 
 pub use csv_log::CsvRecorder;
-pub use rerun::{RecordingSetup, RerunRecorder, RerunSinks};
+pub use rerun::{RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
 
 use serde::{Deserialize, Serialize};
 

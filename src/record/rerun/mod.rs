@@ -7,7 +7,8 @@
 mod sinks;
 mod static_scene;
 
-pub use sinks::RerunSinks;
+use sinks::{Layout, RrdFile};
+pub use sinks::{RerunSinks, RrdTarget};
 pub use static_scene::{PLOTS, mu_color};
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -60,6 +61,7 @@ struct Ghost {
 pub struct RerunRecorder {
     ghost: Option<Ghost>,
     stream: RecordingStream,
+    rrd_file: Option<RrdFile>,
     columns: Vec<Column>,
     plotted: Vec<usize>,
     body_entities: Vec<String>,
@@ -86,10 +88,11 @@ impl RerunRecorder {
         model: &RobotModel,
         surface: &SurfaceMap,
     ) -> anyhow::Result<Self> {
-        let stream = sinks.open(
-            &setup.name,
-            static_scene::blueprint(&model.bodies[CHASSIS].name),
-        )?;
+        let layout = Layout {
+            key: model.bodies[CHASSIS].name.clone(),
+            make: static_scene::blueprint,
+        };
+        let (stream, rrd_file) = sinks.open(&setup.name, &layout)?;
         stream.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
         let reference = setup.trajectory.polyline(setup.duration, n_path);
@@ -140,6 +143,7 @@ impl RerunRecorder {
         Ok(RerunRecorder {
             ghost,
             stream,
+            rrd_file,
             values: vec![Vec::new(); plotted.len()],
             plotted,
             columns,
@@ -274,15 +278,39 @@ impl RerunRecorder {
         Ok(())
     }
 
-    /// Sends what is buffered and flushes the sinks; the file's footer is written on drop.
-    /// Returns a warning for the user when the sinks did not flush in time.
+    /// The error that ended the `.rrd` file, once a write to it has failed.
+    pub fn file_error(&self) -> Option<String> {
+        self.rrd_file.as_ref()?.error()
+    }
+
+    /// Sends what is buffered, flushes the sinks and finishes the `.rrd` file (its footer).
+    /// Fails when the file could not be written; returns a warning for the user when a viewer
+    /// did not take everything in time.
     pub fn finish(mut self) -> anyhow::Result<Option<String>> {
-        self.send()?;
-        // A viewer that never answers must not hang the run: the file sink is flushed on drop.
-        Ok(self
+        let sent = self.send();
+        // A viewer that never answers must not hang the run.
+        let flushed = self
             .stream
-            .flush_with_timeout(std::time::Duration::from_secs(10))
-            .err()
-            .map(|e| format!("Rerun recording not fully flushed: {e}")))
+            .flush_with_timeout(std::time::Duration::from_secs(10));
+        let warning = flushed.is_err().then(|| {
+            format!(
+                "the Rerun viewer did not take the recording within 10 s{}",
+                if self.rrd_file.is_some() {
+                    "; the .rrd file may lack its last part"
+                } else {
+                    ""
+                }
+            )
+        });
+        if let Some(file) = &self.rrd_file {
+            file.finish()?;
+        }
+        if flushed.is_err() {
+            // Dropping the stream would wait on the viewer for ever (its sink blocks on a
+            // full buffer); let it go with the process instead.
+            std::mem::forget(self.stream);
+        }
+        sent?;
+        Ok(warning)
     }
 }
