@@ -450,3 +450,131 @@ fn a_killed_rerun_keeps_the_earlier_results() {
         assert!(std::fs::read(dir.join(f)).unwrap() == *old, "{f} changed");
     }
 }
+
+/// Runs `command` to its end with output captured, failing the test if it takes longer than
+/// `limit`: a hang fails here, bounded by the harness.
+fn run_bounded(mut command: Command, limit: std::time::Duration) -> Output {
+    let child = command
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || tx.send(child.wait_with_output()));
+    match rx.recv_timeout(limit) {
+        Ok(output) => output.expect("waits"),
+        Err(_) => {
+            let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
+            panic!("{command:?} did not end within {limit:?}");
+        }
+    }
+}
+
+/// The names in `dir`.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// `twmr ARGS` under a file-size limit of `kib` KiB, with SIGXFSZ ignored so that a write past
+/// the limit fails with EFBIG ("File too large") as a write to a full disk fails with ENOSPC.
+fn twmr_with_file_limit(kib: u32, args: &[&str]) -> Output {
+    let mut command = Command::new("bash");
+    command.args([
+        "-c",
+        &format!("trap '' XFSZ; ulimit -f {kib}; exec \"$0\" \"$@\""),
+        env!("CARGO_BIN_EXE_twmr"),
+    ]);
+    command.args(args);
+    run_bounded(command, std::time::Duration::from_secs(60))
+}
+
+#[test]
+fn a_recording_that_cannot_be_written_ends_the_run_promptly_and_keeps_the_summary() {
+    let dir = temp_dir("rrd-unwritable");
+    let out = dir.to_str().unwrap();
+    // The circle's recording is ≈ 6 MB: it hits a 512 KiB limit after a few seconds of the
+    // 126 s run. Rerun's own file sink hung here for ever.
+    let output = twmr_with_file_limit(
+        512,
+        &["run", "scenes/circle.toml", "--no-csv", "--out", out],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    let rrd = dir.join("circle.rrd");
+    assert!(
+        stderr.contains(&format!("cannot write {}", rrd.display()))
+            && stderr.contains("File too large"),
+        "{stderr}"
+    );
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("circle.summary.json")).expect("summary written"),
+    )
+    .unwrap();
+    assert_eq!(summary["status"], "recording_failed", "{summary}");
+    assert!(summary["reason"].as_str().unwrap().contains("circle.rrd"));
+    let steps = summary["steps"].as_u64().unwrap();
+    assert!(
+        steps < 126_000,
+        "ran on for {steps} steps after the failure"
+    );
+    assert_eq!(listing(&dir), ["circle.summary.json"], "files left");
+
+    // With the CSV too, whichever fails first ends the run, and nothing half-written stays.
+    let dir = temp_dir("all-unwritable");
+    let output = twmr_with_file_limit(
+        512,
+        &["run", "scenes/circle.toml", "--out", dir.to_str().unwrap()],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("cannot write ") && stderr.contains("File too large"),
+        "{stderr}"
+    );
+    let left = listing(&dir);
+    assert!(
+        left.iter().all(|n| !n.ends_with(".partial")),
+        "partial files left: {left:?}"
+    );
+}
+
+#[test]
+fn spawn_without_a_viewer_that_starts_fails_promptly() {
+    // A `rerun` that cannot open a window, as on a machine without a display.
+    let bin = temp_dir("fake-rerun");
+    let fake = bin.join("rerun");
+    std::fs::write(&fake, "#!/bin/sh\necho 'no display' >&2\nexit 1\n").unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let dir = temp_dir("spawn-no-display");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_twmr"));
+    command
+        .args([
+            "run",
+            "scenes/circle.toml",
+            "--spawn",
+            "--set",
+            "duration=1",
+        ])
+        .args(["--out", dir.to_str().unwrap()])
+        .env("PATH", &bin)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY");
+    let output = run_bounded(command, std::time::Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("--spawn: the Rerun viewer did not start"),
+        "{stderr}"
+    );
+    assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
+}

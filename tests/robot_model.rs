@@ -424,3 +424,91 @@ fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
     });
     assert!(has_asset, "no Asset3D under the chassis");
 }
+
+/// OTHER_ROBOT with the skid's collision box replaced by the mesh `filename`, loaded with
+/// `dir` as its package directory.
+fn load_with_skid_mesh(
+    dir: &std::path::Path,
+    filename: &str,
+) -> Result<RobotModel, twmr_sim::robot::RobotError> {
+    let text = OTHER_ROBOT.replace(
+        r#"<collision><geometry><box size="0.03 0.03 0.02"/></geometry></collision>"#,
+        &format!(r#"<collision><geometry><mesh filename="{filename}"/></geometry></collision>"#),
+    );
+    assert!(text.contains(filename));
+    let urdf = dir.join("other.urdf");
+    std::fs::write(&urdf, text).unwrap();
+    let scene = common::scene(
+        "scenes/circle.toml",
+        &[
+            &format!("robot.urdf={:?}", urdf.to_str().unwrap()),
+            &format!("robot.package_dirs=[{:?}]", dir.to_str().unwrap()),
+            "robot.wheel_left_joint=\"left_wheel_hinge\"",
+            "robot.wheel_right_joint=\"right_wheel_hinge\"",
+            "robot.caster_link=\"skid\"",
+        ],
+    );
+    RobotModel::load(&scene.robot, &scene.robot.urdf)
+}
+
+#[test]
+fn obj_collision_meshes_become_hulls_and_unusable_ones_are_named_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = dir.path().join("other").join("meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    // A box 0.03 × 0.03 × 0.02 m as OBJ: its eight corners and six quads.
+    let mut obj = String::new();
+    for i in 0..8 {
+        let (x, y, z) = (
+            if i & 1 == 0 { -0.015 } else { 0.015 },
+            if i & 2 == 0 { -0.015 } else { 0.015 },
+            if i & 4 == 0 { -0.01 } else { 0.01 },
+        );
+        obj.push_str(&format!("v {x} {y} {z}\n"));
+    }
+    obj.push_str("f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n");
+    std::fs::write(meshes.join("skid.obj"), obj).unwrap();
+    let model = load_with_skid_mesh(dir.path(), "package://other/meshes/skid.obj").unwrap();
+    let skid = model.bodies[0]
+        .colliders
+        .iter()
+        .find(|c| c.link == "skid")
+        .expect("the skid has a collider");
+    let twmr_sim::robot::Shape::ConvexHull { points } = &skid.shape else {
+        panic!("not a hull: {:?}", skid.shape);
+    };
+    assert_eq!(points.len(), 8, "{points:?}");
+    let lowest = points.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    assert!((lowest + 0.01).abs() < 1e-6, "lowest point {lowest}");
+    // The caster touches the ground with the hull's bottom, as with the box it replaces.
+    let skid_z = -0.04 + 0.05;
+    assert!((model.caster.contact_in_chassis.z - (skid_z - 0.01)).abs() < 1e-5);
+
+    // Unusable: missing, a format hulls are not made from, no volume. Each names the link,
+    // the file and what is expected.
+    std::fs::write(meshes.join("skid.dae"), "<COLLADA/>").unwrap();
+    std::fs::write(
+        meshes.join("flat.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n",
+    )
+    .unwrap();
+    for (file, expected) in [
+        (
+            "package://other/meshes/missing.stl",
+            "is not found: expected an STL or OBJ",
+        ),
+        (
+            "package://other/meshes/skid.dae",
+            "convex hulls are made from STL and OBJ",
+        ),
+        ("package://other/meshes/flat.obj", "encloses no volume"),
+    ] {
+        let error = load_with_skid_mesh(dir.path(), file)
+            .expect_err(file)
+            .to_string();
+        assert!(
+            error.contains("link `skid`") && error.contains(file) && error.contains(expected),
+            "{error}"
+        );
+    }
+}

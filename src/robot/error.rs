@@ -164,6 +164,16 @@ pub enum UrdfProblem {
     /// The caster link has nothing to touch the ground with.
     #[error("caster link `{0}` has no collision shape")]
     NoCasterShape(String),
+    /// A mesh collision shape that cannot become a convex hull.
+    #[error("link `{link}`: collision mesh `{filename}` {problem}")]
+    CollisionMesh {
+        /// The link.
+        link: String,
+        /// The mesh as the URDF names it.
+        filename: String,
+        /// What is wrong, and what is expected.
+        problem: String,
+    },
 }
 
 impl RobotError {

@@ -147,13 +147,21 @@ impl BodyBuilder {
         }
         let mut collision_shapes = Vec::new();
         for c in &link.collision {
-            let Some(shape) = shape_of(&c.geometry).or_else(|| mesh_hull(&c.geometry, meshes))
-            else {
-                warnings.push(format!(
-                    "link `{}`: mesh collision shape not found or not an STL (robot.package_dirs, ROS_PACKAGE_PATH): ignored",
-                    link.name
-                ));
-                continue;
+            let shape = match shape_of(&c.geometry) {
+                Some(shape) => shape,
+                None => match &c.geometry {
+                    urdf_rs::Geometry::Mesh { filename, scale } => {
+                        let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
+                        mesh_hull(filename, &scale, meshes).map_err(|problem| {
+                            UrdfProblem::CollisionMesh {
+                                link: link.name.clone(),
+                                filename: filename.clone(),
+                                problem,
+                            }
+                        })?
+                    }
+                    _ => continue,
+                },
             };
             let pose = pose_in_body * origin(&c.origin)?;
             collision_shapes.push((shape.clone(), pose));
@@ -187,7 +195,7 @@ impl BodyBuilder {
             let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
                 continue;
             };
-            match meshes.resolve(filename) {
+            match meshes.resolve_drawable(filename) {
                 Some(path) => self.model.visuals.push(VisualModel {
                     link: link.name.clone(),
                     pose,
@@ -233,41 +241,67 @@ impl BodyBuilder {
     }
 }
 
-/// The convex hull of an STL mesh collision shape (scaled), through parry3d; `None` if the mesh
-/// does not resolve, is not an STL, or has no volume.
-fn mesh_hull(geometry: &urdf_rs::Geometry, meshes: &MeshResolver) -> Option<Shape> {
-    let urdf_rs::Geometry::Mesh { filename, scale } = geometry else {
-        return None;
-    };
-    let path = meshes.resolve(filename)?;
-    if !path
+/// The convex hull of a mesh collision shape (STL or OBJ, scaled), through parry3d; what is
+/// wrong with it otherwise.
+fn mesh_hull(filename: &str, scale: &Vector3<f64>, meshes: &MeshResolver) -> Result<Shape, String> {
+    let path = meshes.resolve(filename, |_| true).ok_or_else(|| {
+        "is not found: expected an STL or OBJ file (package:// through robot.package_dirs or \
+         ROS_PACKAGE_PATH, or a path relative to the URDF)"
+            .to_string()
+    })?;
+    let extension = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("stl"))
-    {
-        return None;
-    }
-    let mut file = std::fs::File::open(&path).ok()?;
-    let mesh = stl_io::read_stl(&mut file).ok()?;
-    let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
-    let points: Vec<parry3d::math::Vector> = mesh
-        .vertices
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let unreadable =
+        |e: &dyn std::fmt::Display| format!("({}) cannot be read: {e}", path.display());
+    let vertices: Vec<[f64; 3]> = match extension.as_str() {
+        "stl" => {
+            let mut file = std::fs::File::open(&path).map_err(|e| unreadable(&e))?;
+            let mesh = stl_io::read_stl(&mut file).map_err(|e| unreadable(&e))?;
+            mesh.vertices
+                .iter()
+                .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
+                .collect()
+        }
+        "obj" => {
+            let (models, _materials) =
+                tobj::load_obj(&path, &tobj::LoadOptions::default()).map_err(|e| unreadable(&e))?;
+            models
+                .iter()
+                .flat_map(|m| m.mesh.positions.chunks_exact(3))
+                .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+                .collect()
+        }
+        other => {
+            return Err(format!(
+                "is a .{other} file: convex hulls are made from STL and OBJ meshes (convert it, \
+                 or give the link a primitive collision shape)"
+            ));
+        }
+    };
+    let points: Vec<parry3d::math::Vector> = vertices
         .iter()
         .map(|v| {
             parry3d::math::Vector::new(
-                (v[0] as f64 * scale.x) as f32,
-                (v[1] as f64 * scale.y) as f32,
-                (v[2] as f64 * scale.z) as f32,
+                (v[0] * scale.x) as f32,
+                (v[1] * scale.y) as f32,
+                (v[2] * scale.z) as f32,
             )
         })
         .collect();
+    let flat = || format!("({}) encloses no volume: expected a solid", path.display());
     if points.len() < 4 {
-        return None;
+        return Err(flat());
     }
     let (hull, faces) = parry3d::transformation::convex_hull(&points);
-    if faces.is_empty() || parry3d::shape::SharedShape::convex_hull(&hull).is_none() {
-        return None;
+    // Volume from unit density; a coplanar mesh has a hull of no volume.
+    let volume = parry3d::shape::SharedShape::convex_hull(&hull)
+        .map_or(0.0, |h| h.mass_properties(1.0).mass());
+    if faces.is_empty() || volume.is_nan() || volume <= 1e-12 {
+        return Err(flat());
     }
-    Some(Shape::ConvexHull {
+    Ok(Shape::ConvexHull {
         points: hull
             .iter()
             .map(|p| Vector3::new(p.x as f64, p.y as f64, p.z as f64))
@@ -300,20 +334,29 @@ impl MeshResolver {
         }
     }
 
-    pub(super) fn resolve(&self, filename: &str) -> Option<PathBuf> {
-        let drawable = |p: &std::path::Path| {
+    /// A mesh Rerun can draw.
+    pub(super) fn resolve_drawable(&self, filename: &str) -> Option<PathBuf> {
+        self.resolve(filename, |p| {
             p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
                 matches!(
                     e.to_ascii_lowercase().as_str(),
                     "stl" | "obj" | "gltf" | "glb"
                 )
             })
-        };
+        })
+    }
+
+    /// The first file `filename` names that `accept`s.
+    pub(super) fn resolve(
+        &self,
+        filename: &str,
+        accept: impl Fn(&std::path::Path) -> bool,
+    ) -> Option<PathBuf> {
         // Inside `root`, after following `..` and links.
         let within = |root: &std::path::Path, rest: &str| -> Option<PathBuf> {
             let root = root.canonicalize().ok()?;
             let path = root.join(rest).canonicalize().ok()?;
-            (path.starts_with(&root) && path.is_file() && drawable(&path)).then_some(path)
+            (path.starts_with(&root) && path.is_file() && accept(&path)).then_some(path)
         };
         if let Some(rest) = filename.strip_prefix("package://") {
             let (name, rest) = rest.split_once('/')?;
@@ -325,7 +368,7 @@ impl MeshResolver {
         }
         if let Some(path) = filename.strip_prefix("file://") {
             let path = PathBuf::from(path);
-            return (path.is_file() && drawable(&path)).then_some(path);
+            return (path.is_file() && accept(&path)).then_some(path);
         }
         within(&self.urdf_dir, filename)
     }
