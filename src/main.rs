@@ -141,7 +141,7 @@ enum Command {
         /// An extra labelled point, LABEL=X,Y (repeatable), e.g. another engine's figure.
         #[arg(long = "point", value_name = "LABEL=X,Y")]
         points: Vec<String>,
-        /// The SVG to write.
+        /// The plot to write: SVG, or PNG if it ends in .png.
         #[arg(long)]
         out: PathBuf,
     },

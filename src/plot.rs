@@ -1,5 +1,6 @@
 //! Plots of result tables (a sweep's or a benchmark's CSV): one metric against another, one
-//! line per value of a third column, written as SVG (plotters; no fonts or system libraries).
+//! line per value of a third column, written as SVG or PNG (plotters; the PNG's text in the
+//! DejaVu Sans font compiled in, so no system fonts or libraries are needed).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -57,7 +58,7 @@ fn header_of(header: &csv::StringRecord, index: usize) -> String {
     header.get(index).unwrap_or("").to_string()
 }
 
-/// Reads `table` and plots `spec` to `out` (SVG).
+/// Reads `table` and plots `spec` to `out` (SVG, or PNG if `out` ends in `.png`).
 pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<()> {
     let mut reader = csv::Reader::from_path(table)
         .with_context(|| format!("cannot read {}", table.display()))?;
@@ -117,8 +118,62 @@ pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<(
     )
 }
 
-/// Draws `series` (one line each, with markers) and labelled `points` to an SVG at `out`.
+/// The font of every plot's text, registered once for the PNG backend.
+fn register_font() {
+    static REGISTERED: std::sync::Once = std::sync::Once::new();
+    REGISTERED.call_once(|| {
+        let font: &'static [u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+        // The bytes are a valid TrueType font, compiled in.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, font);
+    });
+}
+
+/// Draws `series` (one line each, with markers) and labelled `points` to `out`: SVG, or PNG if
+/// `out` ends in `.png` (written atomically either way).
 pub fn line_plot(
+    out: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    log: (bool, bool),
+    series: &[Series],
+    points: &[(String, f64, f64)],
+) -> anyhow::Result<()> {
+    let png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    let bytes = if png {
+        register_font();
+        // Twice the SVG's size, so it is sharp at README width.
+        let (w, h) = (1600u32, 1000u32);
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+            draw_plot(root, 2.0, out, title, x_label, y_label, log, series, points)?;
+        }
+        let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
+        let mut encoded = std::io::Cursor::new(Vec::new());
+        image
+            .write_to(&mut encoded, image::ImageOutputFormat::Png)
+            .with_context(|| format!("cannot encode {}", out.display()))?;
+        encoded.into_inner()
+    } else {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
+            draw_plot(root, 1.0, out, title, x_label, y_label, log, series, points)?;
+        }
+        svg.into_bytes()
+    };
+    crate::output::write_atomically(out, bytes)?;
+    Ok(())
+}
+
+/// Draws the plot on `root`, its text and lines scaled by `scale`.
+#[allow(clippy::too_many_arguments)]
+fn draw_plot<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    scale: f64,
     out: &Path,
     title: &str,
     x_label: &str,
@@ -158,15 +213,18 @@ pub fn line_plot(
         (y0, y1) = (if y0 >= 0.0 { 0.0 } else { y0 - pad }, y1 + pad);
     }
 
-    let root = SVGBackend::new(out, (800, 500)).into_drawing_area();
-    let draw = |e: DrawingAreaErrorKind<_>| anyhow::anyhow!("cannot draw {}: {e}", out.display());
+    let px = |v: f64| (v * scale).round() as u32;
+    let font = |size: f64| ("sans-serif", size * scale);
+    let draw = |e: DrawingAreaErrorKind<DB::ErrorType>| {
+        anyhow::anyhow!("cannot draw {}: {e:?}", out.display())
+    };
     root.fill(&WHITE).map_err(draw)?;
     let mut builder = ChartBuilder::on(&root);
     builder
-        .caption(title, ("sans-serif", 17))
-        .margin(15)
-        .x_label_area_size(50)
-        .y_label_area_size(85);
+        .caption(title, font(17.0))
+        .margin(px(15.0))
+        .x_label_area_size(px(50.0))
+        .y_label_area_size(px(85.0));
     let palette = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
     macro_rules! finish {
         ($chart:expr) => {{
@@ -175,7 +233,8 @@ pub fn line_plot(
                 .configure_mesh()
                 .x_desc(x_label)
                 .y_desc(y_label)
-                .axis_desc_style(("sans-serif", 15))
+                .axis_desc_style(font(15.0))
+                .label_style(font(12.0))
                 .bold_line_style(BLACK.mix(0.15))
                 .light_line_style(BLACK.mix(0.04))
                 .draw()
@@ -183,21 +242,31 @@ pub fn line_plot(
             for (k, s) in series.iter().enumerate() {
                 let color = palette[k % palette.len()];
                 chart
-                    .draw_series(LineSeries::new(s.points.clone(), color.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        s.points.clone(),
+                        color.stroke_width(px(2.0)),
+                    ))
                     .map_err(draw)?
                     .label(s.label.clone())
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                        PathElement::new(
+                            vec![(x, y), (x + px(20.0) as i32, y)],
+                            color.stroke_width(px(2.0)),
+                        )
                     });
                 chart
-                    .draw_series(s.points.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .map(|p| Circle::new(*p, px(3.0), color.filled())),
+                    )
                     .map_err(draw)?;
             }
             for (label, x, y) in points {
                 chart
                     .draw_series(std::iter::once(TriangleMarker::new(
                         (*x, *y),
-                        6,
+                        px(6.0),
                         BLACK.filled(),
                     )))
                     .map_err(draw)?;
@@ -205,7 +274,7 @@ pub fn line_plot(
                     .draw_series(std::iter::once(Text::new(
                         label.clone(),
                         (*x, *y),
-                        ("sans-serif", 14),
+                        font(14.0),
                     )))
                     .map_err(draw)?;
             }
@@ -213,6 +282,8 @@ pub fn line_plot(
                 chart
                     .configure_series_labels()
                     .background_style(WHITE.mix(0.8))
+                    .label_font(font(13.0))
+                    .legend_area_size(px(30.0))
                     .border_style(BLACK)
                     .draw()
                     .map_err(draw)?;
