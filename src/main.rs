@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use twmr_sim::experiment::{Sweep, Variation};
+use twmr_sim::experiment::{ExperimentSpec, Outcome, Shard, Sweep, Variation};
 use twmr_sim::runner::{Progress, RunOptions, interrupt_on_ctrl_c, load_robot, run_scene};
 use twmr_sim::sample::Status;
 use twmr_sim::scene::Scene;
@@ -51,6 +51,21 @@ struct RunArgs {
     print_summary: bool,
 }
 
+/// What `sweep` does besides running one.
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Join the folders of a sharded sweep (or of one run in parts) into the table, table.md
+    /// and plots the unsharded sweep writes.
+    Merge {
+        /// The sweep folders (<out>/<name>.sweep of each shard); the first gets the outputs.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Write the outputs here instead.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one scene; write <out>/<scene>.rrd, .csv and .summary.json.
@@ -58,14 +73,20 @@ enum Command {
     /// Run one scene with the analytic slip models beside the physics (twin and predictor):
     /// as `run`, plus analytic columns in the CSV and plots, and <out>/<scene>.compare.json.
     Compare(RunArgs),
-    /// Run a scene over every combination of varied values, in parallel; write one table
-    /// (<out>/<scene>.sweep.csv) and each run's CSV and summary under <out>/<scene>.sweep/.
+    /// Run a sweep: a scene over every combination of varied values (--vary), or an experiment
+    /// file (scenes/sweeps/*.toml), in parallel. Writes <out>/<name>.sweep/: table.csv, each
+    /// run's files, sweep.json, and the file's plots and table.md. Resumes: runs whose summary
+    /// is there for the same scene are kept. `twmr sweep merge DIR...` joins shards.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Sweep {
-        /// The scene file (TOML).
-        scene: PathBuf,
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        /// The scene file (with --vary) or the experiment file (TOML).
+        #[arg(required = true)]
+        file: Option<PathBuf>,
         /// A varied key: KEY=V1,V2,... or KEY=START:STOP:STEP, e.g. --vary ground.mu=0.1:0.7:0.1.
         /// Repeat for more keys (all combinations run).
-        #[arg(long = "vary", value_name = "KEY=VALUES", required = true)]
+        #[arg(long = "vary", value_name = "KEY=VALUES")]
         variations: Vec<String>,
         /// Override a scene value for every run (as for `run`).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -82,6 +103,16 @@ enum Command {
         /// Run the analytic slip models beside each run (as `compare`).
         #[arg(long)]
         compare: bool,
+        /// Run every run again, even those whose results are there.
+        #[arg(long)]
+        force: bool,
+        /// Run only every N-th run, starting at I (0 ≤ I < N), e.g. for a Slurm job array:
+        /// --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT. Join with `sweep merge`.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Metrics of a markdown table (table.md), comma-separated, e.g. rmse_position,slip_time_right.
+        #[arg(long, value_name = "METRICS", value_delimiter = ',')]
+        table: Vec<String>,
     },
     /// Measure steps per second: raw Rapier stepping, the closed loop, the closed loop with the
     /// analytic models, and with recording at the scene's record rate.
@@ -186,51 +217,115 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run(args) => run_scene_command(args, false),
         Command::Compare(args) => run_scene_command(args, true),
         Command::Sweep {
-            scene,
+            action: Some(SweepAction::Merge { dirs, out }),
+            ..
+        } => {
+            let (outcomes, written, warnings) =
+                input(twmr_sim::experiment::merge(&dirs, out.as_deref()))?;
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            let done = outcomes.iter().filter(|o| o.done()).count();
+            for f in &written {
+                eprintln!("wrote {}", f.display());
+            }
+            eprintln!("{done} of {} runs have results", outcomes.len());
+            Ok(if done < outcomes.len() {
+                ExitCode::FAILURE
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Sweep {
+            action: None,
+            file,
             variations,
             mut overrides,
             out,
             jobs,
             rrd,
             compare,
+            force,
+            shard,
+            table,
         } => {
-            let variations = parse_variations(&scene, &variations)?;
+            let file = file.expect("clap requires it without a subcommand");
+            let variations = parse_variations(&file, &variations)?;
             if compare {
                 overrides.push("analytic.enabled=true".into());
             }
-            let sweep = input(Sweep::plan(&scene, &overrides, &variations, &out))?;
+            let mut spec = if ExperimentSpec::is_experiment_file(&file) {
+                input(ExperimentSpec::load(&file))?
+            } else if variations.is_empty() {
+                return Err(BadInput(anyhow::anyhow!(
+                    "{}: a scene needs --vary KEY=VALUES to sweep (or give an experiment file)",
+                    file.display()
+                ))
+                .into());
+            } else {
+                ExperimentSpec::quick(&file, &[], Vec::new())
+            };
+            spec.overrides.extend(overrides);
+            spec.axes.extend(variations.into_iter().map(Into::into));
+            if !table.is_empty() {
+                spec.table = table;
+            }
+            let shard = shard.map(|s| input(Shard::parse(&s))).transpose()?;
+            let sweep = input(Sweep::plan(&spec, &out))?;
             if jobs > 1024 {
                 return Err(BadInput(anyhow::anyhow!(
                     "--jobs {jobs}: expected at most 1024 (0: one per core)"
                 ))
                 .into());
             }
+            let mine = (0..sweep.runs.len())
+                .filter(|&i| shard.is_none_or(|s| s.has(i)))
+                .count();
             let interrupt = interrupt_on_ctrl_c()?;
-            let bar = progress_bar(sweep.runs.len(), "{prefix} [{bar:30}] {pos}/{len} runs");
-            bar.set_prefix(scene.display().to_string());
-            eprintln!("{} runs of {}", sweep.runs.len(), scene.display());
+            let bar = progress_bar(mine, "{prefix} [{bar:30}] {pos}/{len} runs");
+            bar.set_prefix(sweep.plan.name.clone());
+            eprintln!(
+                "{mine} runs of {}{}",
+                file.display(),
+                shard.map_or(String::new(), |s| format!(
+                    " (shard {}/{} of {} runs)",
+                    s.index,
+                    s.count,
+                    sweep.runs.len()
+                ))
+            );
             let options = RunOptions {
                 rrd,
                 ..RunOptions::default()
             };
-            let reports = sweep.run(&options, jobs, &interrupt, |n| bar.set_position(n as u64))?;
+            let outcomes = sweep.run(&options, jobs, shard, force, &interrupt, |n| {
+                bar.set_position(n as u64)
+            })?;
             bar.finish_and_clear();
-            let table = sweep.write_table(&reports)?;
-            let finished = reports
+            let (written, warnings) = sweep.write_outputs(&outcomes, shard)?;
+            for w in &warnings {
+                eprintln!("warning: {w}");
+            }
+            let kept = outcomes
                 .iter()
-                .flatten()
-                .filter(|r| r.summary.status != Status::Interrupted)
+                .filter(|o| matches!(o, Outcome::Kept(_)))
                 .count();
+            let finished = outcomes.iter().filter(|o| o.done()).count();
+            for f in &written {
+                eprintln!("wrote {}", f.display());
+            }
             eprintln!(
-                "wrote {} and {finished} of {} runs in {}",
-                table.display(),
-                sweep.runs.len(),
-                sweep.run_dir.display()
+                "{finished} of {mine} runs done in {}{}",
+                sweep.dir.display(),
+                if kept > 0 {
+                    format!(" ({kept} kept from before; --force runs them again)")
+                } else {
+                    String::new()
+                }
             );
-            if finished < sweep.runs.len() {
+            if finished < mine {
                 eprintln!(
-                    "interrupted: {finished} of {} runs completed; the others are marked interrupted or not_started in the table",
-                    sweep.runs.len()
+                    "interrupted: {finished} of {mine} runs completed; the others are marked interrupted or not_started in the table, and running the sweep again resumes them"
                 );
                 return Ok(ExitCode::from(130));
             }
@@ -246,7 +341,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(csv) = csv {
                 let variations = parse_variations(&scene, &variations)?;
                 let out = csv.parent().unwrap_or(std::path::Path::new("."));
-                let plan = input(Sweep::plan(&scene, &overrides, &variations, out))?;
+                let spec = ExperimentSpec::quick(&scene, &overrides, variations);
+                let plan = input(Sweep::plan(&spec, out))?;
                 let bar = progress_bar(plan.runs.len(), "bench [{bar:30}] {pos}/{len} runs");
                 let table = twmr_sim::bench::bench_table(&plan.runs, repeat, &csv, |n| {
                     bar.set_position(n as u64)

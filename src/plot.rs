@@ -142,8 +142,9 @@ pub fn line_plot(
     let png = out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    // Text is measured with the font for SVG too.
+    register_font();
     let bytes = if png {
-        register_font();
         // Twice the SVG's size, so it is sharp at README width.
         let (w, h) = (1600u32, 1000u32);
         let mut pixels = vec![0u8; (w * h * 3) as usize];

@@ -35,7 +35,7 @@ fn sweep_runs_every_combination_and_matches_single_runs() {
         "{}",
         String::from_utf8_lossy(&sweep.stderr)
     );
-    let table = std::fs::read_to_string(dir.join("circle.sweep.csv")).unwrap();
+    let table = std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap();
     let rows: Vec<&str> = table.lines().collect();
     assert_eq!(rows.len(), 5, "header + 2 × 2 runs:\n{table}");
     assert!(rows[0].starts_with("ground.mu,limiter.mode,name,status"));
@@ -142,7 +142,7 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("of 6 runs completed"), "{stderr}");
-    let table = std::fs::read_to_string(dir.join("circle.sweep.csv")).unwrap();
+    let table = std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap();
     let statuses: Vec<&str> = table
         .lines()
         .skip(1)
@@ -184,4 +184,171 @@ fn a_sweep_too_large_or_with_duplicates_is_refused_before_any_run() {
         assert!(stderr.contains(must), "{vary:?}: {stderr}");
         assert!(!dir.exists(), "output written for a refused sweep");
     }
+}
+
+/// A small experiment file beside `dir`: the paper circle for 2 s, μ × limiter mode (4 runs),
+/// with a plot and a markdown table.
+fn experiment_file(dir: &std::path::Path) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let scene = std::fs::canonicalize("scenes/circle.toml").unwrap();
+    let file = dir.join("small.toml");
+    std::fs::write(
+        &file,
+        format!(
+            r#"
+scenes = [{scene:?}]
+[set]
+duration = 2.0
+controller.a_max = 4.0
+[vary]
+ground.mu = [0.1, 0.5]
+limiter.mode = ["off", "traction"]
+[[plot]]
+x = "ground.mu"
+y = "slip_time_right"
+series = "limiter.mode"
+[table]
+columns = ["rmse_position", "slip_time_right"]
+"#
+        ),
+    )
+    .unwrap();
+    file
+}
+
+/// The rows of a table, without its header.
+fn rows(table: &std::path::Path) -> Vec<String> {
+    std::fs::read_to_string(table)
+        .unwrap_or_else(|e| panic!("{}: {e}", table.display()))
+        .lines()
+        .skip(1)
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-experiment-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = experiment_file(&dir);
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = twmr(&args);
+        let stderr = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{stderr}");
+        stderr
+    };
+    run(&[]);
+    let folder = out.join("small.sweep");
+    let table = rows(&folder.join("table.csv"));
+    assert_eq!(table.len(), 4, "{table:?}");
+    assert!(table[0].starts_with("0.1,off,circle__ground.mu=0.1__limiter.mode=off,completed"));
+    for plot in [
+        "slip_time_right_vs_ground_mu.png",
+        "slip_time_right_vs_ground_mu.svg",
+    ] {
+        let bytes = std::fs::read(folder.join(plot)).unwrap();
+        assert!(bytes.len() > 1000, "{plot}: {} bytes", bytes.len());
+    }
+    let png = std::fs::read(folder.join("slip_time_right_vs_ground_mu.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let md = std::fs::read_to_string(folder.join("table.md")).unwrap();
+    assert!(
+        md.starts_with(
+            "| ground.mu | limiter.mode | status | rmse_position [m] | slip_time_right [s] |"
+        ),
+        "{md}"
+    );
+    assert_eq!(md.lines().count(), 2 + 4, "{md}");
+
+    // Again: every run's results are kept, the table is the same.
+    let summary = folder.join("circle__ground.mu=0.5__limiter.mode=off.summary.json");
+    let before = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    let again = run(&[]);
+    assert!(again.contains("(4 kept from before"), "{again}");
+    assert_eq!(
+        std::fs::metadata(&summary).unwrap().modified().unwrap(),
+        before
+    );
+    assert_eq!(rows(&folder.join("table.csv")), table);
+    // A run interrupted midway (its summary says so) and a changed scene are run again.
+    let text = std::fs::read_to_string(&summary).unwrap();
+    std::fs::write(&summary, text.replace("\"completed\"", "\"interrupted\"")).unwrap();
+    let again = run(&[]);
+    assert!(again.contains("(3 kept from before"), "{again}");
+    let changed = run(&["--set", "controller.k_a=2.5"]);
+    assert!(!changed.contains("kept from before"), "{changed}");
+    assert_ne!(rows(&folder.join("table.csv")), table);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn shards_merged_give_the_unsharded_table() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-shards-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = experiment_file(&dir);
+    let sweep = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = twmr(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out.join("small.sweep")
+    };
+    let whole = sweep(&dir.join("whole"), &[]);
+    let shards: Vec<_> = (0..3)
+        .map(|i| {
+            sweep(
+                &dir.join(format!("shard{i}")),
+                &["--shard", &format!("{i}/3")],
+            )
+        })
+        .collect();
+    // Each shard ran its runs only: 4 runs over 3 shards are 2, 1 and 1.
+    let counts: Vec<usize> = shards
+        .iter()
+        .enumerate()
+        .map(|(i, s)| rows(&s.join(format!("table.shard-{i}-of-3.csv"))).len())
+        .collect();
+    assert_eq!(counts, [2, 1, 1]);
+    let merged = dir.join("merged");
+    let mut args = vec!["sweep", "merge"];
+    let names: Vec<String> = shards
+        .iter()
+        .map(|s| s.to_str().unwrap().to_string())
+        .collect();
+    args.extend(names.iter().map(String::as_str));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let o = twmr(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["table.csv", "table.md"] {
+        assert_eq!(
+            std::fs::read_to_string(merged.join(f)).unwrap(),
+            std::fs::read_to_string(whole.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert!(merged.join("slip_time_right_vs_ground_mu.png").is_file());
+    // A missing shard: the merge says so and fails.
+    let o = twmr(&[
+        "sweep",
+        "merge",
+        &names[0],
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 4 runs have results"));
+    let _ = std::fs::remove_dir_all(&dir);
 }

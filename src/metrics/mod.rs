@@ -193,21 +193,29 @@ impl Metrics {
     /// pairs split into `_right` and `_left`: the sweep table lists exactly these, so it cannot
     /// drift from the type.
     pub fn columns(&self) -> Vec<(String, &'static str, f64)> {
-        let value = serde_json::to_value(self).expect("metrics serialize");
-        let mut out = Vec::new();
-        for (name, v) in value.as_object().expect("a struct serializes to an object") {
-            let unit = unit_of(name);
-            match v {
-                serde_json::Value::Array(pair) => {
-                    for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
-                        out.push((format!("{name}_{}", side.name()), unit, number(v)));
-                    }
-                }
-                v => out.push((name.clone(), unit, number(v))),
-            }
-        }
-        out
+        columns_of(&serde_json::to_value(self).expect("metrics serialize"))
     }
+}
+
+/// The columns of [`Metrics::columns`] from metrics as their JSON (a summary's `metrics`):
+/// a pair per wheel becomes `NAME_right` and `NAME_left`; null (non-finite) becomes NaN.
+pub fn columns_of(value: &serde_json::Value) -> Vec<(String, &'static str, f64)> {
+    let mut out = Vec::new();
+    let Some(value) = value.as_object() else {
+        return out;
+    };
+    for (name, v) in value {
+        let unit = unit_of(name);
+        match v {
+            serde_json::Value::Array(pair) => {
+                for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
+                    out.push((format!("{name}_{}", side.name()), unit, number(v)));
+                }
+            }
+            v => out.push((name.clone(), unit, number(v))),
+        }
+    }
+    out
 }
 
 /// A JSON number back as f64 (non-finite values serialize as null).

@@ -1,0 +1,157 @@
+//! A sweep's tables, made from its runs' summaries: `table.csv` (every varied value, status
+//! and metric of every run) and a markdown table of chosen metrics for READMEs.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::{Outcome, SweepPlan};
+use crate::metrics::{Metrics, columns_of};
+use crate::output::PartialFile;
+
+/// The metric columns, `name [unit]`, in table order.
+fn metric_headers() -> Vec<(String, &'static str)> {
+    Metrics::new(1e-3)
+        .columns()
+        .into_iter()
+        .map(|(name, unit, _)| (name, unit))
+        .collect()
+}
+
+/// A run's status in the table.
+fn status_of(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Ran(s) | Outcome::Kept(s) => s["status"].as_str().unwrap_or("unknown").into(),
+        Outcome::NotStarted => "not_started".into(),
+        Outcome::OtherShard => "other_shard".into(),
+    }
+}
+
+/// Writes the sweep table to `path`: one row per run (another shard's runs left out), its
+/// varied values, name, status and every figure of [`Metrics`] (headed `name [unit]`); a run
+/// that never started has status `not_started` and no figures.
+pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyhow::Result<PathBuf> {
+    let file = PartialFile::new(path)?;
+    let mut w = csv::Writer::from_path(file.partial())
+        .with_context(|| format!("cannot create {}", file.path().display()))?;
+    let metrics = metric_headers();
+    let mut header: Vec<String> = plan.keys.clone();
+    header.extend(["name".to_string(), "status".to_string()]);
+    header.extend(metrics.iter().map(|(n, u)| format!("{n} [{u}]")));
+    w.write_record(&header)?;
+    for (run, outcome) in plan.runs.iter().zip(outcomes) {
+        if *outcome == Outcome::OtherShard {
+            continue;
+        }
+        let mut row = run.values.clone();
+        row.push(run.name.clone());
+        row.push(status_of(outcome));
+        if let Some(summary) = outcome.summary() {
+            let values = columns_of(&summary["metrics"]);
+            for (name, _) in &metrics {
+                let v = values.iter().find(|(n, _, _)| n == name).map(|c| c.2);
+                row.push(v.map(|v| v.to_string()).unwrap_or_default());
+            }
+        }
+        row.resize(header.len(), String::new());
+        w.write_record(&row)?;
+    }
+    w.flush()
+        .with_context(|| format!("cannot write {}", file.path().display()))?;
+    drop(w);
+    file.commit()
+}
+
+/// A markdown table of `columns` (metric names) with the varied values, one row per run
+/// that has a summary, numbers to 4 significant digits.
+pub fn markdown_table(
+    plan: &SweepPlan,
+    outcomes: &[Outcome],
+    columns: &[String],
+) -> anyhow::Result<String> {
+    let metrics = metric_headers();
+    let units = columns
+        .iter()
+        .map(|c| {
+            metrics
+                .iter()
+                .find(|(n, _)| n == c)
+                .map(|(_, u)| *u)
+                .with_context(|| {
+                    format!(
+                        "table column `{c}` is not a metric; metrics: {}",
+                        metrics
+                            .iter()
+                            .map(|(n, _)| n.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut md = String::new();
+    let head: Vec<String> = plan
+        .keys
+        .iter()
+        .cloned()
+        .chain(std::iter::once("status".to_string()))
+        .chain(
+            columns
+                .iter()
+                .zip(&units)
+                .map(|(c, u)| format!("{c} [{u}]")),
+        )
+        .collect();
+    md.push_str(&format!("| {} |\n", head.join(" | ")));
+    md.push_str(&format!("|{}\n", " --- |".repeat(head.len())));
+    for (run, outcome) in plan.runs.iter().zip(outcomes) {
+        let Some(summary) = outcome.summary() else {
+            continue;
+        };
+        let values = columns_of(&summary["metrics"]);
+        let mut row: Vec<String> = run
+            .values
+            .iter()
+            .map(|v| v.trim_matches('"').to_string())
+            .collect();
+        row.push(status_of(outcome));
+        for c in columns {
+            let v = values
+                .iter()
+                .find(|(n, _, _)| n == c)
+                .map_or(f64::NAN, |x| x.2);
+            row.push(significant(v, 4));
+        }
+        md.push_str(&format!("| {} |\n", row.join(" | ")));
+    }
+    Ok(md)
+}
+
+/// `v` to `digits` significant digits, without exponent for ordinary magnitudes.
+fn significant(v: f64, digits: i32) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let magnitude = v.abs().log10().floor() as i32;
+    if !(-4..6).contains(&magnitude) {
+        return format!("{v:.*e}", (digits - 1) as usize);
+    }
+    let decimals = (digits - 1 - magnitude).max(0) as usize;
+    format!("{v:.decimals$}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_keep_four_significant_digits() {
+        assert_eq!(significant(1.54236, 4), "1.542");
+        assert_eq!(significant(0.0014583, 4), "0.001458");
+        assert_eq!(significant(1234.6, 4), "1235");
+        assert_eq!(significant(f64::NAN, 4), "–");
+    }
+}
