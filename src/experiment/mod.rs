@@ -22,7 +22,7 @@ use crate::output::write_atomically;
 use crate::runner::{OutputPaths, RunOptions, load_robot, run_scene};
 use crate::scene::Scene;
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
-pub use table::{markdown_table, write_table};
+pub use table::{markdown_table, result_of, write_table};
 
 /// Most runs a sweep may plan.
 pub const MAX_RUNS: usize = 100_000;
@@ -106,13 +106,23 @@ impl Shard {
     }
 }
 
+/// What the sweep keeps of a run's summary: its status and its metrics in table order (a few
+/// hundred bytes, so that a sweep's memory stays flat in the number of runs).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// `completed`, `interrupted`, ...
+    pub status: String,
+    /// [`crate::metrics::Metrics::columns`] values, in table order.
+    pub metrics: Vec<f64>,
+}
+
 /// How one run of a sweep came out.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Run now; its summary.
-    Ran(serde_json::Value),
+    /// Run now.
+    Ran(RunResult),
     /// Its summary was on disk for the same scene, with its files: not run again.
-    Kept(serde_json::Value),
+    Kept(RunResult),
     /// Not started (the sweep was interrupted first).
     NotStarted,
     /// Another shard's.
@@ -120,17 +130,17 @@ pub enum Outcome {
 }
 
 impl Outcome {
-    /// The run's summary, if it has one.
-    pub fn summary(&self) -> Option<&serde_json::Value> {
+    /// The run's result, if it has one.
+    pub fn result(&self) -> Option<&RunResult> {
         match self {
-            Outcome::Ran(s) | Outcome::Kept(s) => Some(s),
+            Outcome::Ran(r) | Outcome::Kept(r) => Some(r),
             _ => None,
         }
     }
 
-    /// Whether the run is done (has a summary that is not `interrupted`).
+    /// Whether the run is done (has a result that is not `interrupted`).
     pub fn done(&self) -> bool {
-        self.summary().is_some_and(|s| s["status"] != "interrupted")
+        self.result().is_some_and(|r| r.status != "interrupted")
     }
 }
 
@@ -286,7 +296,7 @@ impl Sweep {
                     }
                     if !force && let Some(summary) = kept_summary(run, &options) {
                         on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        return Ok(Outcome::Kept(summary));
+                        return Ok(Outcome::Kept(result_of(&summary)));
                     }
                     if interrupt.load(Ordering::Relaxed) {
                         return Ok(Outcome::NotStarted);
@@ -294,7 +304,16 @@ impl Sweep {
                     let model = load_robot(&run.scene)?;
                     let report = run_scene(&run.scene, &model, &options, interrupt, |_| {})?;
                     on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    Ok(Outcome::Ran(serde_json::to_value(&report.summary)?))
+                    Ok(Outcome::Ran(RunResult {
+                        status: report.summary.status.name().to_string(),
+                        metrics: report
+                            .summary
+                            .metrics
+                            .columns()
+                            .into_iter()
+                            .map(|c| c.2)
+                            .collect(),
+                    }))
                 })
                 .collect()
         })
@@ -397,18 +416,20 @@ pub fn merge(
         .runs
         .iter()
         .map(|run| {
-            let found: Vec<serde_json::Value> = dirs
+            let found: Vec<RunResult> = dirs
                 .iter()
                 .filter_map(|d| {
                     let text =
                         std::fs::read_to_string(d.join(format!("{}.summary.json", run.name)))
                             .ok()?;
-                    serde_json::from_str(&text).ok()
+                    serde_json::from_str(&text)
+                        .ok()
+                        .map(|s: serde_json::Value| result_of(&s))
                 })
                 .collect();
             let best = found
                 .iter()
-                .find(|s| s["status"] != "interrupted")
+                .find(|r| r.status != "interrupted")
                 .or(found.first());
             best.map_or(Outcome::NotStarted, |s| Outcome::Kept(s.clone()))
         })

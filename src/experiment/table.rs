@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::{Outcome, SweepPlan};
+use super::{Outcome, RunResult, SweepPlan};
 use crate::metrics::{Metrics, columns_of};
 use crate::output::PartialFile;
 
@@ -18,10 +18,27 @@ fn metric_headers() -> Vec<(String, &'static str)> {
         .collect()
 }
 
+/// What the table needs of a run's summary (as JSON): its status and metrics in table order.
+pub fn result_of(summary: &serde_json::Value) -> RunResult {
+    let values = columns_of(&summary["metrics"]);
+    RunResult {
+        status: summary["status"].as_str().unwrap_or("unknown").to_string(),
+        metrics: metric_headers()
+            .iter()
+            .map(|(name, _)| {
+                values
+                    .iter()
+                    .find(|(n, _, _)| n == name)
+                    .map_or(f64::NAN, |c| c.2)
+            })
+            .collect(),
+    }
+}
+
 /// A run's status in the table.
 fn status_of(outcome: &Outcome) -> String {
     match outcome {
-        Outcome::Ran(s) | Outcome::Kept(s) => s["status"].as_str().unwrap_or("unknown").into(),
+        Outcome::Ran(r) | Outcome::Kept(r) => r.status.clone(),
         Outcome::NotStarted => "not_started".into(),
         Outcome::OtherShard => "other_shard".into(),
     }
@@ -46,12 +63,8 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
         let mut row = run.values.clone();
         row.push(run.name.clone());
         row.push(status_of(outcome));
-        if let Some(summary) = outcome.summary() {
-            let values = columns_of(&summary["metrics"]);
-            for (name, _) in &metrics {
-                let v = values.iter().find(|(n, _, _)| n == name).map(|c| c.2);
-                row.push(v.map(|v| v.to_string()).unwrap_or_default());
-            }
+        if let Some(result) = outcome.result() {
+            row.extend(result.metrics.iter().map(|v| v.to_string()));
         }
         row.resize(header.len(), String::new());
         w.write_record(&row)?;
@@ -73,20 +86,16 @@ pub fn markdown_table(
     let units = columns
         .iter()
         .map(|c| {
-            metrics
-                .iter()
-                .find(|(n, _)| n == c)
-                .map(|(_, u)| *u)
-                .with_context(|| {
-                    format!(
-                        "table column `{c}` is not a metric; metrics: {}",
-                        metrics
-                            .iter()
-                            .map(|(n, _)| n.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                })
+            metrics.iter().position(|(n, _)| n == c).with_context(|| {
+                format!(
+                    "table column `{c}` is not a metric; metrics: {}",
+                    metrics
+                        .iter()
+                        .map(|(n, _)| n.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut md = String::new();
@@ -99,28 +108,23 @@ pub fn markdown_table(
             columns
                 .iter()
                 .zip(&units)
-                .map(|(c, u)| format!("{c} [{u}]")),
+                .map(|(c, &i)| format!("{c} [{}]", metrics[i].1)),
         )
         .collect();
     md.push_str(&format!("| {} |\n", head.join(" | ")));
     md.push_str(&format!("|{}\n", " --- |".repeat(head.len())));
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
-        let Some(summary) = outcome.summary() else {
+        let Some(result) = outcome.result() else {
             continue;
         };
-        let values = columns_of(&summary["metrics"]);
         let mut row: Vec<String> = run
             .values
             .iter()
             .map(|v| v.trim_matches('"').to_string())
             .collect();
         row.push(status_of(outcome));
-        for c in columns {
-            let v = values
-                .iter()
-                .find(|(n, _, _)| n == c)
-                .map_or(f64::NAN, |x| x.2);
-            row.push(significant(v, 4));
+        for &i in &units {
+            row.push(significant(result.metrics[i], 4));
         }
         md.push_str(&format!("| {} |\n", row.join(" | ")));
     }
