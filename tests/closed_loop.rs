@@ -36,6 +36,30 @@ fn converges(scene_file: &str) {
     );
 }
 
+/// Without the COM-offset terms the velocity loop meets an unmodelled constant moment
+/// (m d v ω): the paper law holds a steady offset (measured 29.1 mm), FOPID's fractional
+/// integral I^½ over its 1 s memory shrinks it but cannot remove it (18.6 mm: I^½ of a
+/// constant is bounded by the memory), SMC's full integral removes it (0.1 mm).
+#[test]
+fn a_constant_bias_is_shrunk_by_fopid_and_removed_by_smc() {
+    let offset = |law: &str| {
+        let (status, m) = run(
+            "scenes/circle.toml",
+            &[
+                &format!("controller.velocity_law=\"{law}\""),
+                "controller.com_compensation=false",
+            ],
+        );
+        assert_eq!(status, Status::Completed, "{law}");
+        m.final_position_error
+    };
+    let (paper, fopid, smc) = (offset("paper"), offset("fopid"), offset("smc"));
+    assert!(
+        paper > 0.02 && fopid < 0.8 * paper && fopid > 0.005 && smc < 0.001,
+        "final offsets: paper {paper:.4} m, fopid {fopid:.4} m, smc {smc:.4} m"
+    );
+}
+
 #[test]
 fn paper_circle_converges_without_tipping() {
     converges("scenes/circle.toml");
@@ -74,9 +98,11 @@ fn braking_beyond_the_tip_limit_tips_the_robot_forward_and_ends_the_run() {
 }
 
 #[test]
-fn sliding_mode_law_and_a_100_hz_controller_also_track_the_circle() {
+fn sliding_mode_and_fopid_laws_and_a_100_hz_controller_also_track_the_circle() {
     for overrides in [
         &["controller.velocity_law=\"smc\""][..],
+        &["controller.velocity_law=\"fopid\""][..],
+        &["controller.velocity_law=\"fopid\"", "controller.rate=100"][..],
         &["controller.rate=100"][..],
     ] {
         let (status, m) = run("scenes/circle_on_path.toml", overrides);

@@ -3,6 +3,7 @@
 //! It reads only the typed [`Measurement`] and the [`Reference`]; it never touches Rapier.
 
 pub mod backstepping;
+pub mod fractional;
 pub mod limiter;
 pub mod velocity;
 
@@ -15,7 +16,7 @@ use crate::robot::{LoadModel, RobotModel, Side};
 use crate::trajectory::Reference;
 use backstepping::{CommandLimits, CommandShaper, Gains, TrackingError, VelocityCommand};
 use limiter::{LimiterMode, LimiterParams, TorqueBounds, WheelLimitInput, WheelParams};
-use velocity::{PaperGains, Plant, SmcGains, VelocityLaw, VelocityLoop, WheelEffort};
+use velocity::{FopidGains, PaperGains, Plant, SmcGains, VelocityLaw, VelocityLoop, WheelEffort};
 
 /// The controller's parameters (`[controller]`): one flat table in the scene, each group owned
 /// by the part of the controller that uses it.
@@ -45,6 +46,9 @@ pub struct ControllerParams {
     /// Parameters of the `smc` law.
     #[serde(flatten)]
     pub smc: SmcGains,
+    /// Parameters of the `fopid` law.
+    #[serde(flatten)]
+    pub fopid: FopidGains,
 }
 
 impl Default for ControllerParams {
@@ -57,6 +61,7 @@ impl Default for ControllerParams {
             com_compensation: true,
             paper: PaperGains::default(),
             smc: SmcGains::default(),
+            fopid: FopidGains::default(),
         }
     }
 }
@@ -68,6 +73,7 @@ impl ControllerParams {
         self.gains.validate()?;
         self.paper.validate()?;
         self.smc.validate()?;
+        self.fopid.validate()?;
         self.limits.validate()
     }
 
@@ -83,6 +89,7 @@ impl ControllerParams {
             .or_else(|| probe::<CommandLimits>(table))
             .or_else(|| probe::<PaperGains>(table))
             .or_else(|| probe::<SmcGains>(table))
+            .or_else(|| probe::<FopidGains>(table))
     }
 }
 
@@ -132,7 +139,12 @@ impl Controller {
         Controller {
             gains: params.gains,
             shaper: CommandShaper::new(params.limits),
-            velocity_loop: VelocityLoop::new(params.velocity_law, params.paper, params.smc),
+            velocity_loop: VelocityLoop::new(
+                params.velocity_law,
+                params.paper,
+                params.smc,
+                params.fopid,
+            ),
             plant: Plant {
                 effective_mass: model.effective_mass(),
                 effective_yaw_inertia: model.effective_yaw_inertia(),

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::backstepping::VelocityCommand;
+use super::fractional::GrunwaldLetnikov;
 use crate::param::{self, ParamError};
 
 /// Which velocity-loop law turns (v_d, ω_d) into (F₁, τ₂) (`controller.velocity_law`).
@@ -15,6 +16,10 @@ pub enum VelocityLaw {
     Paper,
     /// A true sliding-mode law: surface s = E + λ∫E, switching gain with a boundary layer.
     Smc,
+    /// The paper's baseline, fractional-order PID (Podlubny's PI^λD^μ) on the velocity errors:
+    /// F₁ = m v̇_d + K_p E_v + K_i I^λ E_v + K_d D^μ E_v, likewise τ₂ (Grünwald–Letnikov,
+    /// [`super::fractional`]). The paper gives no parameters; ours are in [`FopidGains`].
+    Fopid,
 }
 
 /// Gains of the `paper` law (keys `controller.k_a`, `k_b`).
@@ -80,6 +85,90 @@ impl SmcGains {
     }
 }
 
+/// Parameters of the `fopid` law (keys `controller.fopid_*`). Of our choosing (the paper
+/// gives none): K_p as the paper law's k_a, k_b; K_i = K_p/2 per s^λ and K_d = K_p/100
+/// s^μ; half orders; one second of memory. On the paper circle they converge like the paper
+/// law (tested).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FopidGains {
+    /// Proportional gain on E_v (N per m/s).
+    pub fopid_kp_v: f64,
+    /// Integral gain on E_v (N per m/s per s^λ).
+    pub fopid_ki_v: f64,
+    /// Derivative gain on E_v (N per m/s per s^−μ).
+    pub fopid_kd_v: f64,
+    /// Proportional gain on E_ω (N·m per rad/s).
+    pub fopid_kp_omega: f64,
+    /// Integral gain on E_ω.
+    pub fopid_ki_omega: f64,
+    /// Derivative gain on E_ω.
+    pub fopid_kd_omega: f64,
+    /// Order λ of the integral, in (0, 2).
+    pub fopid_lambda: f64,
+    /// Order μ of the derivative, in (0, 2).
+    pub fopid_mu: f64,
+    /// Memory of the fractional operators (s): the Grünwald–Letnikov sums reach this far back.
+    pub fopid_memory: f64,
+}
+
+impl Default for FopidGains {
+    fn default() -> Self {
+        FopidGains {
+            fopid_kp_v: 50.0,
+            fopid_ki_v: 25.0,
+            fopid_kd_v: 0.5,
+            fopid_kp_omega: 1.5,
+            fopid_ki_omega: 0.75,
+            fopid_kd_omega: 0.015,
+            fopid_lambda: 0.5,
+            fopid_mu: 0.5,
+            fopid_memory: 1.0,
+        }
+    }
+}
+
+impl FopidGains {
+    /// Gains finite and ≥ 0, orders in (0, 2), memory > 0 and at most 60 s.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        for (key, v) in [
+            ("fopid_kp_v", self.fopid_kp_v),
+            ("fopid_ki_v", self.fopid_ki_v),
+            ("fopid_kd_v", self.fopid_kd_v),
+            ("fopid_kp_omega", self.fopid_kp_omega),
+            ("fopid_ki_omega", self.fopid_ki_omega),
+            ("fopid_kd_omega", self.fopid_kd_omega),
+        ] {
+            param::non_negative(key, v, "(gain)")?;
+        }
+        for (key, v) in [
+            ("fopid_lambda", self.fopid_lambda),
+            ("fopid_mu", self.fopid_mu),
+        ] {
+            if !(v > 0.0 && v < 2.0) {
+                return Err(ParamError::new(
+                    key,
+                    format!("is {v}, expected a fractional order in (0, 2)"),
+                ));
+            }
+        }
+        if !(self.fopid_memory > 0.0 && self.fopid_memory <= 60.0) {
+            return Err(ParamError::new(
+                "fopid_memory",
+                format!("is {}, expected a memory in (0, 60] s", self.fopid_memory),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The fractional operators of the `fopid` law, per loop: I^λ and D^μ of E_v and of E_ω.
+#[derive(Debug, Clone)]
+struct FopidState {
+    integral: [GrunwaldLetnikov; 2],
+    derivative: [GrunwaldLetnikov; 2],
+}
+
 /// Plant parameters the velocity loop uses, all from the [`crate::robot::RobotModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant {
@@ -112,6 +201,9 @@ pub struct VelocityLoop {
     law: VelocityLaw,
     paper: PaperGains,
     smc: SmcGains,
+    fopid: FopidGains,
+    /// Built at the first update, when the control period is known.
+    fopid_state: Option<FopidState>,
     /// ∫E_v dt (m), for `smc`.
     integral_v: f64,
     /// ∫E_ω dt (rad), for `smc`.
@@ -138,12 +230,14 @@ fn sat(x: f64) -> f64 {
 }
 
 impl VelocityLoop {
-    /// The loop of a law with its gains (the other law's gains are kept but unused).
-    pub fn new(law: VelocityLaw, paper: PaperGains, smc: SmcGains) -> Self {
+    /// The loop of a law with its gains (the other laws' gains are kept but unused).
+    pub fn new(law: VelocityLaw, paper: PaperGains, smc: SmcGains, fopid: FopidGains) -> Self {
         VelocityLoop {
             law,
             paper,
             smc,
+            fopid,
+            fopid_state: None,
             integral_v: 0.0,
             integral_omega: 0.0,
         }
@@ -186,6 +280,28 @@ impl VelocityLoop {
                         + gain_v * sat(s_v / boundary),
                     plant.effective_yaw_inertia * (command.omega_dot + lambda * e_omega)
                         + gain_omega * sat(s_w / boundary),
+                )
+            }
+            VelocityLaw::Fopid => {
+                let g = self.fopid;
+                let state = self.fopid_state.get_or_insert_with(|| {
+                    let op = |order| GrunwaldLetnikov::new(order, dt, g.fopid_memory);
+                    FopidState {
+                        integral: [op(-g.fopid_lambda), op(-g.fopid_lambda)],
+                        derivative: [op(g.fopid_mu), op(g.fopid_mu)],
+                    }
+                });
+                let [iv, iw] = &mut state.integral;
+                let [dv, dw] = &mut state.derivative;
+                (
+                    plant.effective_mass * command.v_dot
+                        + g.fopid_kp_v * e_v
+                        + g.fopid_ki_v * iv.push(e_v)
+                        + g.fopid_kd_v * dv.push(e_v),
+                    plant.effective_yaw_inertia * command.omega_dot
+                        + g.fopid_kp_omega * e_omega
+                        + g.fopid_ki_omega * iw.push(e_omega)
+                        + g.fopid_kd_omega * dw.push(e_omega),
                 )
             }
         };
