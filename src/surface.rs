@@ -23,6 +23,8 @@ pub struct GroundSpec {
     pub half_size: f64,
     /// Rectangles with their own μ; a later patch wins where patches overlap.
     pub patches: Vec<PatchSpec>,
+    /// μ varying linearly along a direction, in place of `mu` outside the patches.
+    pub gradient: Option<GradientSpec>,
 }
 
 impl Default for GroundSpec {
@@ -32,6 +34,55 @@ impl Default for GroundSpec {
             mu_kinetic: None,
             half_size: 50.0,
             patches: Vec::new(),
+            gradient: None,
+        }
+    }
+}
+
+/// A friction gradient (`[ground.gradient]`): μ = `mu_from` up to the line through `from`
+/// normal to `to − from`, `mu_to` beyond the one through `to`, linear in between (plain
+/// Coulomb, μ_k = μ_s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GradientSpec {
+    /// Where μ is `mu_from` (x, y) (m).
+    pub from: [f64; 2],
+    /// Where μ is `mu_to` (x, y) (m).
+    pub to: [f64; 2],
+    /// μ at `from`.
+    pub mu_from: f64,
+    /// μ at `to`.
+    pub mu_to: f64,
+}
+
+impl GradientSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        friction_coefficient("mu_from", self.mu_from)?;
+        friction_coefficient("mu_to", self.mu_to)?;
+        for j in 0..2 {
+            param::finite("from", self.from[j])?;
+            param::finite("to", self.to[j])?;
+        }
+        if self.from == self.to {
+            return Err(ParamError::new(
+                "to",
+                format!("is {:?} as `from`: expected two distinct points", self.to),
+            ));
+        }
+        Ok(())
+    }
+
+    /// μ at (x, y): the projection on the gradient's direction, clamped to its ends.
+    fn mu_at(&self, x: f64, y: f64) -> f64 {
+        let d = [self.to[0] - self.from[0], self.to[1] - self.from[1]];
+        let along =
+            ((x - self.from[0]) * d[0] + (y - self.from[1]) * d[1]) / (d[0] * d[0] + d[1] * d[1]);
+        if along <= 0.0 {
+            self.mu_from
+        } else if along >= 1.0 {
+            self.mu_to
+        } else {
+            self.mu_from + (self.mu_to - self.mu_from) * along
         }
     }
 }
@@ -67,6 +118,9 @@ impl GroundSpec {
         for (i, p) in self.patches.iter().enumerate() {
             p.validate()
                 .map_err(|e| e.within(&format!("patches[{i}]")))?;
+        }
+        if let Some(g) = &self.gradient {
+            g.validate().map_err(|e| e.within("gradient"))?;
         }
         Ok(())
     }
@@ -155,7 +209,12 @@ pub struct SurfaceMap {
     pub half_size: f64,
     /// Patches in scene order; a later one wins where they overlap.
     pub patches: Vec<Cell>,
+    /// Replaces `base` outside the patches.
+    pub gradient: Option<GradientSpec>,
 }
+
+/// Bands a friction gradient is drawn in, per axis it varies along.
+const GRADIENT_BANDS: usize = 20;
 
 impl SurfaceMap {
     /// The map of a scene's ground.
@@ -176,6 +235,7 @@ impl SurfaceMap {
                     friction: friction(p.mu, p.mu_kinetic),
                 })
                 .collect(),
+            gradient: ground.gradient,
         }
     }
 
@@ -190,12 +250,26 @@ impl SurfaceMap {
             .iter()
             .rev()
             .find(|c| c.contains(x, y))
-            .map_or(self.base, |c| c.friction)
+            .map_or_else(
+                || match &self.gradient {
+                    Some(g) => {
+                        let mu = g.mu_at(x, y);
+                        Friction {
+                            mu_static: mu,
+                            mu_kinetic: mu,
+                        }
+                    }
+                    None => self.base,
+                },
+                |c| c.friction,
+            )
     }
 
     /// Whether the friction is the same everywhere and static equals kinetic.
     pub fn is_uniform_coulomb(&self) -> bool {
-        self.patches.is_empty() && self.base.mu_static == self.base.mu_kinetic
+        self.patches.is_empty()
+            && self.gradient.is_none()
+            && self.base.mu_static == self.base.mu_kinetic
     }
 
     /// Whether (x, y) is on the ground at all.
@@ -212,6 +286,18 @@ impl SurfaceMap {
         for p in &self.patches {
             xs.extend([clip(p.min[0]), clip(p.max[0])]);
             ys.extend([clip(p.min[1]), clip(p.max[1])]);
+        }
+        // A gradient in bands along each axis it varies on (drawn at each band's mid μ).
+        if let Some(g) = &self.gradient {
+            for (axis, edges) in [&mut xs, &mut ys].into_iter().enumerate() {
+                let (a, b) = (g.from[axis], g.to[axis]);
+                if a != b {
+                    edges.extend(
+                        (0..=GRADIENT_BANDS)
+                            .map(|k| clip(a + (b - a) * k as f64 / GRADIENT_BANDS as f64)),
+                    );
+                }
+            }
         }
         for v in [&mut xs, &mut ys] {
             v.sort_by(f64::total_cmp);
@@ -268,6 +354,7 @@ mod tests {
                     mu_kinetic: None,
                 },
             ],
+            gradient: None,
         });
         let cells = map.cells();
         let area: f64 = cells
@@ -285,5 +372,37 @@ mod tests {
         assert_eq!(map.mu_at(1.0, 0.5), 0.1);
         assert_eq!(map.mu_at(3.0, 0.5), 0.3, "the later patch wins");
         assert_eq!(map.mu_at(-5.0, 5.0), 0.7);
+    }
+
+    #[test]
+    fn a_gradient_is_linear_between_its_ends_and_constant_beyond() {
+        let map = SurfaceMap::new(&GroundSpec {
+            gradient: Some(GradientSpec {
+                from: [0.0, 0.0],
+                to: [10.0, 0.0],
+                mu_from: 0.7,
+                mu_to: 0.1,
+            }),
+            patches: vec![PatchSpec {
+                min: [4.0, 4.0],
+                max: [6.0, 6.0],
+                mu: 0.9,
+                mu_kinetic: None,
+            }],
+            ..GroundSpec::default()
+        });
+        assert!((map.mu_at(5.0, -3.0) - 0.4).abs() < 1e-12, "midway");
+        assert!((map.mu_at(2.5, 7.0) - 0.55).abs() < 1e-12, "a quarter");
+        assert_eq!(map.mu_at(-3.0, 0.0), 0.7);
+        assert_eq!(map.mu_at(30.0, 0.0), 0.1);
+        assert_eq!(map.mu_at(5.0, 5.0), 0.9, "a patch wins over the gradient");
+        assert!(!map.is_uniform_coulomb());
+        // The drawn bands follow the gradient: 20 between x = 0 and 10, each at its mid μ.
+        let cells = map.cells();
+        let band = cells
+            .iter()
+            .find(|c| c.min[0] == 0.0 && c.max[0] == 0.5 && c.min[1] < -10.0)
+            .expect("a band 0 ≤ x < 0.5");
+        assert!((band.friction.mu_static - map.mu_at(0.25, 0.0)).abs() < 1e-12);
     }
 }

@@ -502,3 +502,45 @@ fn braking_tips_the_robot_near_the_corrected_threshold() {
     assert!(below < 1.0, "tilted {below:.2}° braking at 0.9 a_tip");
     assert!(above > 3.0, "tilted only {above:.2}° braking at 1.1 a_tip");
 }
+
+/// On a friction gradient (μ from 0.7 at x = 0 to 0.1 at x = 10 m) the contacts get the μ of
+/// the map at their point, and the same speed step (0.5 → 1.5 m/s at 3 m/s²) slips the longer
+/// the further along it comes: measured 0 s at x ≈ 2 m (μ ≈ 0.58), 0.29 s at 4 m (0.46),
+/// 0.58 s at 8 m (0.22).
+#[test]
+fn contacts_follow_a_friction_gradient_and_slip_where_it_gets_slick() {
+    let scene = common::scene("scenes/friction_gradient.toml", &[]);
+    let model = common::robot(&scene);
+    let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
+    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+    let mut checked = 0;
+    while let Some(sample) = sim.step() {
+        for w in sample.measurement.wheels.iter().filter(|w| w.in_contact) {
+            let expected = 0.7 - 0.06 * w.contact_point.x.clamp(0.0, 10.0);
+            assert!(
+                (w.surface_mu - expected).abs() < 1e-4,
+                "μ {} at x = {:.3}, expected {expected}",
+                w.surface_mu,
+                w.contact_point.x
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 10_000);
+    let slip_time = |step_time: f64| {
+        let (status, m) = common::simulate(
+            "scenes/friction_gradient.toml",
+            &[
+                &format!("trajectory.step_time={step_time}"),
+                &format!("duration={}", step_time + 8.0),
+            ],
+        );
+        assert_eq!(status, twmr_sim::sample::Status::Completed);
+        m.slip_time[0] + m.slip_time[1]
+    };
+    let (at_2, at_4, at_8) = (slip_time(4.0), slip_time(8.0), slip_time(16.0));
+    assert!(
+        at_2 == 0.0 && at_4 > 0.1 && at_8 > 1.5 * at_4,
+        "slip time of the step at x ≈ 2, 4, 8 m: {at_2}, {at_4}, {at_8} s"
+    );
+}
