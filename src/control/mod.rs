@@ -199,6 +199,8 @@ impl Controller {
             // diverged).
             torque[i] = torque[i].max(bounds[i][0]).min(bounds[i][1]);
         }
+        // Motor limits act in the physics; the limiter's are known here (anti-windup).
+        self.velocity_loop.set_saturated(torque != effort.torque);
         Command {
             reference: *reference,
             error,

@@ -54,6 +54,10 @@ pub struct SmcGains {
     pub smc_gain_omega: f64,
     /// Boundary-layer width φ (in units of the surface: m/s and rad/s), against chattering.
     pub smc_boundary: f64,
+    /// Anti-windup: hold the integral of E while the torques are limited (conditional
+    /// integration), so that a long saturation (a traction limit on ice) does not wind the
+    /// surface up into an overshoot once it ends.
+    pub smc_anti_windup: bool,
 }
 
 impl Default for SmcGains {
@@ -63,6 +67,7 @@ impl Default for SmcGains {
             smc_gain_v: 5.0,
             smc_gain_omega: 0.5,
             smc_boundary: 0.05,
+            smc_anti_windup: true,
         }
     }
 }
@@ -208,6 +213,8 @@ pub struct VelocityLoop {
     integral_v: f64,
     /// ∫E_ω dt (rad), for `smc`.
     integral_omega: f64,
+    /// Whether the torques of the last update were limited (for the anti-windup).
+    saturated: bool,
 }
 
 /// Output of the velocity loop.
@@ -240,7 +247,14 @@ impl VelocityLoop {
             fopid_state: None,
             integral_v: 0.0,
             integral_omega: 0.0,
+            saturated: false,
         }
+    }
+
+    /// Tells the loop whether the torques it asked for at the last update were limited
+    /// (the limiter's bounds, or the motors'): `smc` then holds its integral.
+    pub fn set_saturated(&mut self, saturated: bool) {
+        self.saturated = saturated;
     }
 
     /// One update of the loop with the measured (v, ω), over a control period `dt`.
@@ -270,9 +284,12 @@ impl VelocityLoop {
                     smc_gain_v: gain_v,
                     smc_gain_omega: gain_omega,
                     smc_boundary: boundary,
+                    smc_anti_windup: anti_windup,
                 } = self.smc;
-                self.integral_v += e_v * dt;
-                self.integral_omega += e_omega * dt;
+                if !(anti_windup && self.saturated) {
+                    self.integral_v += e_v * dt;
+                    self.integral_omega += e_omega * dt;
+                }
                 let s_v = e_v + lambda * self.integral_v;
                 let s_w = e_omega + lambda * self.integral_omega;
                 (
@@ -345,5 +362,111 @@ mod tests {
         let [tr, tl] = split_torque(&p, 12.0, -0.7);
         assert!(((tr + tl) / p.wheel_radius - 12.0).abs() < 1e-12);
         assert!((p.half_track * (tr - tl) / p.wheel_radius + 0.7).abs() < 1e-12);
+    }
+    /// The v loop on a point mass m v̇ = F₁ + d(t) with a bounded unmodelled force
+    /// d = D sin(3t), D = 3 N below the switching gain K_v = 5 N: returns the largest |E_v| and
+    /// |s_v| = |E_v + λ∫E_v| after the first 2 s.
+    fn disturbed(law: VelocityLaw) -> (f64, f64) {
+        let plant = Plant {
+            effective_mass: 10.0,
+            effective_yaw_inertia: 0.5,
+            wheel_radius: 0.1,
+            half_track: 0.2,
+            mass_times_com_offset: 0.0,
+        };
+        let smc = SmcGains::default();
+        let mut control = VelocityLoop::new(law, PaperGains::default(), smc, FopidGains::default());
+        let command = VelocityCommand {
+            v: 1.0,
+            omega: 0.0,
+            v_dot: 0.0,
+            omega_dot: 0.0,
+        };
+        let (dt, mut v, mut integral) = (1e-4, 0.9, 0.0);
+        let (mut max_e, mut max_s) = (0.0f64, 0.0f64);
+        for k in 0..100_000 {
+            let t = k as f64 * dt;
+            let effort = control.update(&plant, &command, v, 0.0, dt);
+            integral += effort.e_v * dt;
+            if t > 2.0 {
+                max_e = max_e.max(effort.e_v.abs());
+                max_s = max_s.max((effort.e_v + smc.smc_lambda * integral).abs());
+            }
+            let d = 3.0 * (3.0 * t).sin();
+            v += (effort.force + d) / plant.effective_mass * dt;
+        }
+        (max_e, max_s)
+    }
+
+    /// A speed step 0 → 1 m/s on a point mass whose force is limited to 2 N (a traction limit)
+    /// for the 5 s it takes: returns the overshoot of v over 1 m/s afterwards.
+    fn overshoot_after_saturation(anti_windup: bool) -> f64 {
+        let plant = Plant {
+            effective_mass: 10.0,
+            effective_yaw_inertia: 0.5,
+            wheel_radius: 0.1,
+            half_track: 0.2,
+            mass_times_com_offset: 0.0,
+        };
+        let smc = SmcGains {
+            smc_anti_windup: anti_windup,
+            ..SmcGains::default()
+        };
+        let mut control = VelocityLoop::new(
+            VelocityLaw::Smc,
+            PaperGains::default(),
+            smc,
+            FopidGains::default(),
+        );
+        let command = VelocityCommand {
+            v: 1.0,
+            omega: 0.0,
+            v_dot: 0.0,
+            omega_dot: 0.0,
+        };
+        let (dt, mut v, mut peak) = (1e-3, 0.0, 0.0f64);
+        for _ in 0..20_000 {
+            let effort = control.update(&plant, &command, v, 0.0, dt);
+            let force = effort.force.clamp(-2.0, 2.0);
+            control.set_saturated(force != effort.force);
+            v += force / plant.effective_mass * dt;
+            peak = peak.max(v);
+        }
+        peak - 1.0
+    }
+
+    #[test]
+    fn anti_windup_stops_a_long_saturation_from_overshooting() {
+        let (with, without) = (
+            overshoot_after_saturation(true),
+            overshoot_after_saturation(false),
+        );
+        println!(
+            "overshoot after 5 s of saturation: {with:.4} m/s with anti-windup, {without:.4} without"
+        );
+        assert!(
+            with < 0.01 && without > 0.05,
+            "overshoot: {with:.4} m/s with anti-windup, {without:.4} m/s without"
+        );
+    }
+
+    #[test]
+    fn smc_keeps_its_surface_in_the_boundary_layer_under_a_bounded_disturbance() {
+        let (smc_error, smc_surface) = disturbed(VelocityLaw::Smc);
+        let (paper_error, _) = disturbed(VelocityLaw::Paper);
+        let boundary = SmcGains::default().smc_boundary;
+        println!(
+            "max |E_v|: smc {smc_error:.5}, paper {paper_error:.5} m/s; max |s_v| smc {smc_surface:.5}"
+        );
+        assert!(
+            smc_surface <= boundary,
+            "|s_v| reached {smc_surface:.4} m/s, boundary layer {boundary}"
+        );
+        // The paper law's proportional feedback leaves ≈ D / k_a = 0.06 m/s (less the mass's
+        // filtering at 3 rad/s).
+        assert!(
+            paper_error > 2.0 * smc_error && paper_error > 0.03,
+            "max |E_v|: paper {paper_error:.4}, smc {smc_error:.4} m/s"
+        );
     }
 }
