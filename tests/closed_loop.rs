@@ -206,3 +206,36 @@ fn sliding_friction_opposes_the_slip_in_combined_slip() {
         "Rapier's sliding friction {theirs:.2}° off −(slip)"
     );
 }
+
+/// A 2 m circle at 1.5 m/s on μ = 0.15 asks for 1.125 m/s² of centripetal acceleration, more
+/// than 80 % of what the wheels' friction circle gives (≈ 1.17 m/s²). The `traction` bounds
+/// limit only the longitudinal force and change nothing (measured: 19.5 of 20 s slipping, as
+/// with the limiter off); `ellipse` shapes the command inside the circle: the wheels slip only
+/// in the first 0.4 s (the robot starts at the reference's 1.5 m/s), 1.9 % of the run, and the
+/// robot stays within 0.83 m of the reference, which it trails at ≈ 1.26 m/s.
+#[test]
+fn the_friction_circle_limiter_keeps_a_too_fast_turn_from_slipping() {
+    let run_with = |mode: &str| {
+        let (status, m) = run(
+            "scenes/traction_circle.toml",
+            &[&format!("limiter.mode=\"{mode}\"")],
+        );
+        assert_eq!(status, Status::Completed, "{mode}");
+        m
+    };
+    let (ellipse, traction) = (run_with("ellipse"), run_with("traction"));
+    let share = |m: &twmr_sim::metrics::Metrics| m.slip_time[0].max(m.slip_time[1]) / m.duration;
+    assert!(
+        share(&ellipse) < 0.05 && share(&traction) > 0.5,
+        "slipping: ellipse {:.1} %, traction {:.1} % of the run",
+        100.0 * share(&ellipse),
+        100.0 * share(&traction)
+    );
+    assert!(
+        ellipse.max_position_error < 1.0
+            && ellipse.max_position_error < traction.max_position_error,
+        "max error: ellipse {:.3} m, traction {:.3} m",
+        ellipse.max_position_error,
+        traction.max_position_error
+    );
+}

@@ -140,6 +140,11 @@ pub struct CommandShaper {
 }
 
 impl CommandShaper {
+    /// The last command, (v, ω), if any.
+    pub fn previous(&self) -> Option<(f64, f64)> {
+        self.previous
+    }
+
     /// A shaper; the first command starts from the measured velocity passed to [`Self::shape`].
     pub fn new(limits: CommandLimits) -> Self {
         CommandShaper {
@@ -151,7 +156,21 @@ impl CommandShaper {
     /// Shapes the raw command (v, ω) for a control period `dt`; `measured` (v, ω) seeds the
     /// rate limiter on the first call.
     pub fn shape(&mut self, raw: (f64, f64), measured: (f64, f64), dt: f64) -> VelocityCommand {
-        let l = &self.limits;
+        self.shape_within(raw, measured, dt, f64::INFINITY)
+    }
+
+    /// As [`Self::shape`], with the acceleration limited to `a_max` below the scene's too.
+    pub fn shape_within(
+        &mut self,
+        raw: (f64, f64),
+        measured: (f64, f64),
+        dt: f64,
+        a_max: f64,
+    ) -> VelocityCommand {
+        let l = &CommandLimits {
+            a_max: self.limits.a_max.min(a_max),
+            ..self.limits
+        };
         let target_v = raw.0.clamp(-l.v_max, l.v_max);
         let target_w = raw.1.clamp(-l.omega_max, l.omega_max);
         let (pv, pw) = self.previous.unwrap_or(measured);

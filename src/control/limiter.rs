@@ -18,6 +18,11 @@ pub enum LimiterMode {
     Wheel,
     /// Physically derived for a wheel that drives the robot: |τ − I_w γ̈_d| ≤ μ N R.
     Traction,
+    /// Traction-aware command shaping: the `traction` bounds, and the position loop's command
+    /// shaped to stay inside the wheels' friction circle, |v ω| and |v̇| within
+    /// margin · μ (N_R + N_L) / m (keeping the commanded curvature ω/v). The bounds alone limit
+    /// only the longitudinal force, so in a turn they change nothing.
+    Ellipse,
 }
 
 /// The torque limiter's parameters (`[limiter]`).
@@ -32,6 +37,8 @@ pub struct LimiterParams {
     pub paper_normal_force: f64,
     /// The μ_s the limiter assumes; absent: the true μ of the surface under each wheel.
     pub mu: Option<f64>,
+    /// `ellipse`: the share of the friction circle the command may use, in (0, 1].
+    pub margin: f64,
 }
 
 impl Default for LimiterParams {
@@ -41,6 +48,7 @@ impl Default for LimiterParams {
             normal_force: NormalForceSource::Static,
             paper_normal_force: 98.1,
             mu: None,
+            margin: 0.8,
         }
     }
 }
@@ -51,6 +59,15 @@ impl LimiterParams {
         param::positive("paper_normal_force", self.paper_normal_force, "(N)")?;
         if let Some(mu) = self.mu {
             param::non_negative("mu", mu, "(friction coefficient)")?;
+        }
+        if !(self.margin > 0.0 && self.margin <= 1.0) {
+            return Err(ParamError::new(
+                "margin",
+                format!(
+                    "is {}, expected a share of the friction circle in (0, 1]",
+                    self.margin
+                ),
+            ));
         }
         Ok(())
     }
@@ -120,7 +137,7 @@ pub fn bounds(mode: LimiterMode, wheel: &WheelParams, input: &WheelLimitInput) -
         }
         // A wheel that drives the robot: I_w γ̈ = τ − R F, and no slip needs |F| ≤ μ_s N, so
         // τ ∈ I_w γ̈_d ± μ_s N R.
-        LimiterMode::Traction => {
+        LimiterMode::Traction | LimiterMode::Ellipse => {
             let centre = i_w * input.spin_acceleration;
             let half = traction * r;
             [centre - half, centre + half]

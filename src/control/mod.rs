@@ -122,6 +122,8 @@ pub struct Controller {
     limiter_mode: LimiterMode,
     normal_forces: NormalForces,
     assumed_mu: Option<f64>,
+    /// `ellipse`: the share of the friction circle the command may use.
+    margin: f64,
     wheels: [WheelParams; 2],
     dt: f64,
 }
@@ -163,6 +165,7 @@ impl Controller {
                 loads,
             ),
             assumed_mu: limiter.mu,
+            margin: limiter.margin,
             wheels: model.wheels.each_ref().map(WheelParams::from),
             dt,
         }
@@ -173,11 +176,42 @@ impl Controller {
         let m = measurement;
         let error = TrackingError::new(reference, m.x, m.y, m.theta);
         let raw = backstepping::kanayama(&self.gains, reference, &error);
-        let velocity = self.shaper.shape(raw, (m.v, m.omega), self.dt);
+        let normal_force = self.normal_forces.resolve(m);
+        let velocity = if self.limiter_mode == LimiterMode::Ellipse {
+            // The friction circle of the two wheels together, as an acceleration budget:
+            // m √(v̇² + (vω)²) ≤ margin μ (N_R + N_L), with the smaller μ under the wheels.
+            let mu = (0..2)
+                .map(|i| self.assumed_mu.unwrap_or(m.wheels[i].surface_mu))
+                .fold(f64::INFINITY, f64::min);
+            let budget = (self.margin * mu * (normal_force[0] + normal_force[1])
+                / self.plant.effective_mass)
+                .max(0.0);
+            // Centripetal first, keeping the curvature ω/v of the command; the rest of the
+            // circle is left to the longitudinal acceleration.
+            let centripetal = (raw.0 * raw.1).abs();
+            let raw = if centripetal > budget {
+                let scale = (budget / centripetal).sqrt();
+                (raw.0 * scale, raw.1 * scale)
+            } else {
+                raw
+            };
+            // Outside the circle already (a start too fast for the ground), the command may
+            // slow down at the whole budget: slowing is what brings it back in.
+            let (pv, pw) = self.shaper.previous().unwrap_or((m.v, m.omega));
+            let used = (pv * pw).abs();
+            let longitudinal = if used >= budget {
+                budget
+            } else {
+                (budget * budget - used * used).sqrt()
+            };
+            self.shaper
+                .shape_within(raw, (m.v, m.omega), self.dt, longitudinal)
+        } else {
+            self.shaper.shape(raw, (m.v, m.omega), self.dt)
+        };
         let effort = self
             .velocity_loop
             .update(&self.plant, &velocity, m.v, m.omega, self.dt);
-        let normal_force = self.normal_forces.resolve(m);
         let mut bounds = [[f64::NEG_INFINITY, f64::INFINITY]; 2];
         let mut torque = effort.torque;
         for (i, side) in Side::BOTH.into_iter().enumerate() {
