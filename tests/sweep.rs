@@ -352,3 +352,46 @@ fn shards_merged_give_the_unsharded_table() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 4 runs have results"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = twmr(&[
+        "sweep",
+        "scenes/slip_step.toml",
+        "--vary",
+        "ground.mu=0.1,0.7",
+        "--set",
+        "ground.patches=[]",
+        "--set",
+        "duration=4",
+        "--compare",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut reader = csv::Reader::from_path(dir.join("slip_step.sweep").join("table.csv")).unwrap();
+    let header = reader.headers().unwrap().clone();
+    let at = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
+    };
+    let predict = at("rms_slip_difference_predict_right [m/s]");
+    let slip = at("slip_time_right [s]");
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 2);
+    for row in &rows {
+        // The predictor, fed the measured state each step, follows the physics' slip closely.
+        let d: f64 = row[predict].parse().unwrap();
+        assert!(
+            d.is_finite() && d < 0.01,
+            "predictor RMS difference {d} m/s"
+        );
+    }
+    let slip_time = |r: &csv::StringRecord| r[slip].parse::<f64>().unwrap();
+    assert!(slip_time(&rows[0]) > slip_time(&rows[1]));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -114,6 +114,8 @@ pub struct RunResult {
     pub status: String,
     /// [`crate::metrics::Metrics::columns`] values, in table order.
     pub metrics: Vec<f64>,
+    /// Its analytic-versus-physics figures ([`table::comparison_of`]); empty without `--compare`.
+    pub comparison: Vec<f64>,
 }
 
 /// How one run of a sweep came out.
@@ -296,7 +298,9 @@ impl Sweep {
                     }
                     if !force && let Some(summary) = kept_summary(run, &options) {
                         on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        return Ok(Outcome::Kept(result_of(&summary)));
+                        let compare = OutputPaths::new(&options.out_dir, &run.scene).compare;
+                        let comparison = read_json(&compare);
+                        return Ok(Outcome::Kept(result_of(&summary, comparison.as_ref())));
                     }
                     if interrupt.load(Ordering::Relaxed) {
                         return Ok(Outcome::NotStarted);
@@ -304,7 +308,12 @@ impl Sweep {
                     let model = load_robot(&run.scene)?;
                     let report = run_scene(&run.scene, &model, &options, interrupt, |_| {})?;
                     on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    let comparison = match &report.comparison {
+                        Some((c, _)) => table::comparison_of(&serde_json::to_value(c)?),
+                        None => Vec::new(),
+                    };
                     Ok(Outcome::Ran(RunResult {
+                        comparison,
                         status: report.summary.status.name().to_string(),
                         metrics: report
                             .summary
@@ -422,9 +431,10 @@ pub fn merge(
                     let text =
                         std::fs::read_to_string(d.join(format!("{}.summary.json", run.name)))
                             .ok()?;
+                    let comparison = read_json(&d.join(format!("{}.compare.json", run.name)));
                     serde_json::from_str(&text)
                         .ok()
-                        .map(|s: serde_json::Value| result_of(&s))
+                        .map(|s: serde_json::Value| result_of(&s, comparison.as_ref()))
                 })
                 .collect();
             let best = found
@@ -438,6 +448,11 @@ pub fn merge(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let (written, warnings) = write_outputs(&plan, out, &outcomes, None)?;
     Ok((outcomes, written, warnings))
+}
+
+/// A JSON file, if it is there and parses.
+fn read_json(path: &Path) -> Option<serde_json::Value> {
+    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
 }
 
 /// A TOML string value without its quotes (`"paper"` → `paper`), for names and tables.

@@ -18,10 +18,37 @@ fn metric_headers() -> Vec<(String, &'static str)> {
         .collect()
 }
 
-/// What the table needs of a run's summary (as JSON): its status and metrics in table order.
-pub fn result_of(summary: &serde_json::Value) -> RunResult {
+/// The analytic-versus-physics figures of a run's comparison (`.compare.json`, `--compare`)
+/// that the table carries, with their units: per wheel, `_right` and `_left`.
+const COMPARISON_COLUMNS: [(&str, &str); 4] = [
+    ("rms_slip_difference_predict", "m/s"),
+    ("rms_slip_difference_twin", "m/s"),
+    ("onset_difference_predict", "s"),
+    ("onset_difference_paper", "s"),
+];
+
+/// The comparison columns, `name_side [unit]`.
+fn comparison_headers() -> Vec<String> {
+    COMPARISON_COLUMNS
+        .iter()
+        .flat_map(|(name, unit)| ["right", "left"].map(|side| format!("{name}_{side} [{unit}]")))
+        .collect()
+}
+
+/// A comparison's figures (JSON) in [`comparison_headers`] order; null (no onset) is NaN.
+pub fn comparison_of(comparison: &serde_json::Value) -> Vec<f64> {
+    COMPARISON_COLUMNS
+        .iter()
+        .flat_map(|(name, _)| (0..2).map(move |i| comparison[name][i].as_f64().unwrap_or(f64::NAN)))
+        .collect()
+}
+
+/// What the table needs of a run's summary (as JSON), and of its comparison if it has one:
+/// its status and metrics in table order.
+pub fn result_of(summary: &serde_json::Value, comparison: Option<&serde_json::Value>) -> RunResult {
     let values = columns_of(&summary["metrics"]);
     RunResult {
+        comparison: comparison.map(comparison_of).unwrap_or_default(),
         status: summary["status"].as_str().unwrap_or("unknown").to_string(),
         metrics: metric_headers()
             .iter()
@@ -55,6 +82,13 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
     let mut header: Vec<String> = plan.keys.clone();
     header.extend(["name".to_string(), "status".to_string()]);
     header.extend(metrics.iter().map(|(n, u)| format!("{n} [{u}]")));
+    // Analytic versus physics, when the runs ran the analytic models (--compare).
+    let compared = outcomes
+        .iter()
+        .any(|o| o.result().is_some_and(|r| !r.comparison.is_empty()));
+    if compared {
+        header.extend(comparison_headers());
+    }
     w.write_record(&header)?;
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
         if *outcome == Outcome::OtherShard {
@@ -65,6 +99,10 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
         row.push(status_of(outcome));
         if let Some(result) = outcome.result() {
             row.extend(result.metrics.iter().map(|v| v.to_string()));
+            if compared {
+                row.resize(plan.keys.len() + 2 + metrics.len(), String::new());
+                row.extend(result.comparison.iter().map(|v| v.to_string()));
+            }
         }
         row.resize(header.len(), String::new());
         w.write_record(&row)?;
