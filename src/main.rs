@@ -403,6 +403,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 abs_y,
                 title,
                 points,
+                only: Vec::new(),
             };
             twmr_sim::plot::plot_table(&table, &spec, &out)?;
             eprintln!("wrote {}", out.display());

@@ -27,6 +27,8 @@ pub struct PlotSpec {
     pub title: String,
     /// Extra labelled points (label, x, y), e.g. other engines' figures.
     pub points: Vec<(String, f64, f64)>,
+    /// Only the rows whose column (first) has this value (second).
+    pub only: Vec<(String, String)>,
 }
 
 /// One line of a plot.
@@ -72,9 +74,17 @@ pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<(
         .as_ref()
         .map(|s| column(&header, s, table))
         .transpose()?;
+    let only = spec
+        .only
+        .iter()
+        .map(|(c, v)| Ok((column(&header, c, table)?, v.as_str())))
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for (row, record) in reader.records().enumerate() {
         let record = record.with_context(|| format!("{}: row {}", table.display(), row + 2))?;
+        if only.iter().any(|(i, v)| record.get(*i) != Some(*v)) {
+            continue;
+        }
         let value = |i: usize| record.get(i).and_then(|v| v.parse::<f64>().ok());
         let (Some(x), Some(y)) = (value(xi), value(yi)) else {
             continue;

@@ -155,6 +155,9 @@ pub struct PlotRequest {
     /// Title; absent: "y against x".
     #[serde(default)]
     pub title: Option<String>,
+    /// Only the runs with these values, e.g. `only = { scene = "tight_turn" }`.
+    #[serde(default)]
+    pub only: std::collections::BTreeMap<String, toml::Value>,
 }
 
 impl PlotRequest {
@@ -185,6 +188,18 @@ impl PlotRequest {
             abs_y: self.abs_y,
             title: self.title.clone().unwrap_or_default(),
             points: Vec::new(),
+            // As the table writes them: strings without their quotes.
+            only: self
+                .only
+                .iter()
+                .map(|(k, v)| {
+                    let text = match v {
+                        toml::Value::String(s) => s.clone(),
+                        v => v.to_string(),
+                    };
+                    (k.clone(), text)
+                })
+                .collect(),
         }
     }
 }
@@ -450,6 +465,7 @@ limiter.mu = [0.1, 0.2, 0.3]
 x = "ground.mu"
 y = "rmse_position"
 series = "limiter.mode"
+only = { "limiter.mode" = "off", "ground.mu" = 0.1 }
 "#,
         )
         .unwrap();
@@ -463,6 +479,13 @@ series = "limiter.mode"
         assert_eq!(spec.axes[1].keys, ["limiter.mode"]);
         assert_eq!(spec.axes[1].points, [["\"off\""], ["\"traction\""]]);
         assert_eq!(spec.plots[0].file_stem(), "rmse_position_vs_ground_mu");
+        assert_eq!(
+            spec.plots[0].spec().only,
+            [
+                ("ground.mu".to_string(), "0.1".to_string()),
+                ("limiter.mode".to_string(), "off".to_string())
+            ]
+        );
         assert!(ExperimentSpec::is_experiment_file(&file));
 
         for (text, must) in [
