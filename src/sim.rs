@@ -46,7 +46,8 @@ impl Simulation {
         let control_dt = scene.physics.dt * steps_per_control as f64;
         let slip = scene.physics.slip_criterion();
         let loads = model
-            .load_model(scene.physics.gravity)
+            // Into the ground: g cos α on a slope.
+            .load_model(-surface.gravity(scene.physics.gravity)[2])
             .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
         Simulation {
             world: World::new(model, surface, &scene.robot, &scene.physics, &scene.initial),
@@ -62,6 +63,7 @@ impl Simulation {
                 AnalyticModels::new(
                     model,
                     surface,
+                    scene.physics.gravity,
                     loads,
                     &scene.initial,
                     &scene.analytic,

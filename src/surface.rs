@@ -25,6 +25,38 @@ pub struct GroundSpec {
     pub patches: Vec<PatchSpec>,
     /// μ varying linearly along a direction, in place of `mu` outside the patches.
     pub gradient: Option<GradientSpec>,
+    /// A uniform incline: the whole ground tilted by an angle.
+    pub slope: Option<SlopeSpec>,
+}
+
+/// A uniform incline (`[ground.slope]`): the ground plane tilted by `angle_deg`, rising
+/// towards `uphill_heading_deg` (in the ground's own x-y frame, in which the scene's
+/// trajectory, start and patches are given). Modelled by turning gravity instead of the
+/// ground, which is exact for a plane: the robot feels g sin α down the slope and g cos α into
+/// it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlopeSpec {
+    /// Inclination α (degrees), in [0, 60].
+    pub angle_deg: f64,
+    /// The uphill direction, as a heading in the ground plane (degrees from x).
+    #[serde(default)]
+    pub uphill_heading_deg: f64,
+}
+
+impl SlopeSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        if !(self.angle_deg >= 0.0 && self.angle_deg <= 60.0) {
+            return Err(ParamError::new(
+                "angle_deg",
+                format!(
+                    "is {}, expected an inclination in [0, 60] degrees",
+                    self.angle_deg
+                ),
+            ));
+        }
+        param::finite("uphill_heading_deg", self.uphill_heading_deg)
+    }
 }
 
 impl Default for GroundSpec {
@@ -35,6 +67,7 @@ impl Default for GroundSpec {
             half_size: 50.0,
             patches: Vec::new(),
             gradient: None,
+            slope: None,
         }
     }
 }
@@ -121,6 +154,9 @@ impl GroundSpec {
         }
         if let Some(g) = &self.gradient {
             g.validate().map_err(|e| e.within("gradient"))?;
+        }
+        if let Some(slope) = &self.slope {
+            slope.validate().map_err(|e| e.within("slope"))?;
         }
         Ok(())
     }
@@ -211,6 +247,8 @@ pub struct SurfaceMap {
     pub patches: Vec<Cell>,
     /// Replaces `base` outside the patches.
     pub gradient: Option<GradientSpec>,
+    /// The incline, if any.
+    pub slope: Option<SlopeSpec>,
 }
 
 /// Bands a friction gradient is drawn in, per axis it varies along.
@@ -236,6 +274,7 @@ impl SurfaceMap {
                 })
                 .collect(),
             gradient: ground.gradient,
+            slope: ground.slope,
         }
     }
 
@@ -270,6 +309,22 @@ impl SurfaceMap {
         self.patches.is_empty()
             && self.gradient.is_none()
             && self.base.mu_static == self.base.mu_kinetic
+    }
+
+    /// Gravity of magnitude `g` in the ground's frame (z along the ground's normal): (0, 0, −g)
+    /// on level ground, −g sin α towards downhill and −g cos α into a slope.
+    pub fn gravity(&self, g: f64) -> [f64; 3] {
+        match &self.slope {
+            None => [0.0, 0.0, -g],
+            Some(s) => {
+                let (alpha, psi) = (s.angle_deg.to_radians(), s.uphill_heading_deg.to_radians());
+                [
+                    -g * alpha.sin() * psi.cos(),
+                    -g * alpha.sin() * psi.sin(),
+                    -g * alpha.cos(),
+                ]
+            }
+        }
     }
 
     /// Whether (x, y) is on the ground at all.
@@ -355,6 +410,7 @@ mod tests {
                 },
             ],
             gradient: None,
+            slope: None,
         });
         let cells = map.cells();
         let area: f64 = cells

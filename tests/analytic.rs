@@ -13,6 +13,7 @@ fn analytic_models(scene: &Scene, model: &RobotModel) -> AnalyticModels {
     AnalyticModels::new(
         model,
         &SurfaceMap::new(&scene.ground),
+        scene.physics.gravity,
         model
             .load_model(scene.physics.gravity)
             .with_lateral_compliance(scene.physics.lateral_stiffness_per_load),

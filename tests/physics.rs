@@ -544,3 +544,88 @@ fn contacts_follow_a_friction_gradient_and_slip_where_it_gets_slick() {
         "slip time of the step at x ≈ 2, 4, 8 m: {at_2}, {at_4}, {at_8} s"
     );
 }
+
+/// The position of Q along x at time `t` of a run's samples.
+fn x_at(samples: &[(f64, f64, f64)], t: f64) -> (f64, f64) {
+    let s = samples
+        .iter()
+        .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+        .unwrap();
+    (s.1, s.2)
+}
+
+/// (t, x, v) of every step of a scene.
+fn trace(file: &str, overrides: &[&str]) -> Vec<(f64, f64, f64)> {
+    let scene = common::scene(file, overrides);
+    let model = common::robot(&scene);
+    let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
+    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+    let mut out = Vec::new();
+    while let Some(s) = sim.step() {
+        out.push((s.t, s.measurement.x, s.measurement.v));
+    }
+    out
+}
+
+/// On a 10° slope with every contact as grippy as the ground (the caster too), the robot held
+/// by its controller stays iff μ ≥ tan α = 0.176 (measured: 0.3 mm in 3 s at μ = 0.19), and
+/// below slides down like a block, at g (sin α − μ cos α) (measured −0.351 m/s² at μ = 0.14
+/// against −0.351, −0.737 at 0.10 against −0.737).
+#[test]
+fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_block() {
+    let alpha = 10f64.to_radians();
+    let tan = alpha.tan();
+    let held = trace(
+        "scenes/slope_hold.toml",
+        &[&format!("ground.mu={}", 1.08 * tan)],
+    );
+    let (x1, _) = x_at(&held, 1.0);
+    let (x4, _) = x_at(&held, 4.0);
+    assert!(
+        (x4 - x1).abs() < 0.002,
+        "held at μ = 1.08 tan α: moved {:.4} m",
+        x4 - x1
+    );
+    for mu in [0.8 * tan, 0.55 * tan] {
+        let slid = trace("scenes/slope_hold.toml", &[&format!("ground.mu={mu}")]);
+        let ((_, v1), (_, v4)) = (x_at(&slid, 1.0), x_at(&slid, 4.0));
+        let accel = (v4 - v1) / 3.0;
+        let block = -9.81 * (alpha.sin() - mu * alpha.cos());
+        assert!(
+            ((accel - block) / block).abs() < 0.03,
+            "μ = {mu:.3}: slides at {accel:.4} m/s², the block at {block:.4}"
+        );
+    }
+}
+
+/// Driving up a 10° slope at 0.5 m/s: the wheels (the caster gives no traction) push
+/// m g sin α ≈ 17.4 N on N_R + N_L ≈ 72 N, a traction limit at μ ≈ 0.24. Well below it
+/// (μ = 0.7) the wheels do not slip (|slip velocity| < 5 mm/s, Gazebo's wheel-slip test bar);
+/// above it (μ = 0.2) they spin and the robot slides back.
+#[test]
+fn driving_uphill_slips_only_above_the_traction_limit() {
+    let run_on = |mu: f64| {
+        let scene = common::scene("scenes/slope_climb.toml", &[&format!("ground.mu={mu}")]);
+        let model = common::robot(&scene);
+        let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
+        let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+        let (mut max_slip, mut x_end) = (0.0f64, 0.0);
+        while let Some(s) = sim.step() {
+            if s.t > 1.0 {
+                for w in &s.measurement.wheels {
+                    max_slip = max_slip.max(w.slip_speed());
+                }
+            }
+            x_end = s.measurement.x;
+        }
+        (max_slip, x_end)
+    };
+    let (grip_slip, grip_x) = run_on(0.7);
+    assert!(grip_slip < 0.005, "μ = 0.7: slip {grip_slip:.4} m/s");
+    assert!(grip_x > 3.5, "μ = 0.7: got to x = {grip_x:.2} m of 4");
+    let (spin_slip, spin_x) = run_on(0.2);
+    assert!(
+        spin_slip > 0.5 && spin_x < 0.0,
+        "μ = 0.2: slip {spin_slip:.3} m/s, x {spin_x:.2} m"
+    );
+}

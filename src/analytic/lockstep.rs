@@ -93,16 +93,22 @@ impl AnalyticModels {
     /// at `initial` rolling without slip: the predictor takes its normal loads as
     /// `params.normal_force` says (`paper_normal_force` N for "paper"); slip is what `slip`
     /// says.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         robot: &RobotModel,
         surface: &SurfaceMap,
+        gravity: f64,
         loads: LoadModel,
         initial: &InitialState,
         params: &AnalyticParams,
         paper_normal_force: f64,
         slip: SlipCriterion,
     ) -> Self {
-        let planar = Params::new(robot);
+        let [gx, gy, _] = surface.gravity(gravity);
+        let planar = Params {
+            plane_gravity: [gx, gy],
+            ..Params::new(robot)
+        };
         let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
         let start = State {
             x: initial.x,

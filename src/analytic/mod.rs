@@ -65,6 +65,9 @@ pub struct Params {
     pub wheel_radius: f64,
     /// Half track a (m).
     pub half_track: f64,
+    /// Gravity along the ground plane, world (x, y) (m/s²): −g sin α towards downhill on a
+    /// slope, 0 on level ground.
+    pub plane_gravity: [f64; 2],
 }
 
 impl Params {
@@ -80,6 +83,7 @@ impl Params {
             wheel_inertia: (model.wheels[0].spin_inertia + model.wheels[1].spin_inertia) / 2.0,
             wheel_radius: model.wheel_radius(),
             half_track: model.half_track(),
+            plane_gravity: [0.0, 0.0],
         }
     }
 
@@ -103,14 +107,19 @@ impl Params {
     }
 
     /// Velocity-product (Coriolis/centripetal) generalised forces at velocity `v`, plus the
-    /// motor torques on the wheels.
-    pub fn free_forces(&self, v: &Vector5<f64>, torque: [f64; 2]) -> Vector5<f64> {
+    /// motor torques on the wheels and, on a slope, gravity along the ground at heading `theta`:
+    /// m g_p at the COM, a distance d ahead of Q, gives (F_u, F_w, d F_w) in the body frame.
+    pub fn free_forces(&self, theta: f64, v: &Vector5<f64>, torque: [f64; 2]) -> Vector5<f64> {
         let (m, d) = (self.mass, self.com_offset);
         let (u, w, r) = (v[0], v[1], v[2]);
+        let [gx, gy] = self.plane_gravity;
+        let (sin, cos) = theta.sin_cos();
+        let gravity_u = m * (gx * cos + gy * sin);
+        let gravity_w = m * (-gx * sin + gy * cos);
         Vector5::new(
-            m * r * (w + d * r),
-            -m * r * u,
-            -m * d * r * u,
+            m * r * (w + d * r) + gravity_u,
+            -m * r * u + gravity_w,
+            -m * d * r * u + d * gravity_w,
             torque[0],
             torque[1],
         )

@@ -180,7 +180,7 @@ impl SlipModel {
                 Vector2::zeros()
             }
         });
-        let v_free = v0 + self.inv_mass * self.params.free_forces(&v0, torque) * dt;
+        let v_free = v0 + self.inv_mass * self.params.free_forces(state.theta, &v0, torque) * dt;
         let stick = self.stick_impulses(&v_free, normal, &target);
         let stick_traction = stick.map(|l| l / dt);
         let sticks = (0..2).all(|i| stick[i].norm() <= friction[i].mu_static * normal[i] * dt);
@@ -279,7 +279,61 @@ mod tests {
             wheel_inertia: 0.002,
             wheel_radius: 0.0635,
             half_track: 0.1,
+            plane_gravity: [0.0, 0.0],
         }
+    }
+
+    /// Rolling without slip down a slope with free wheels: m a = m g sin α − 2 I_w a / R², so
+    /// a = g sin α · m / (m + 2 I_w / R²); on ice the wheels slide and it is the block's
+    /// g (sin α − μ cos α) (the wheels spinning free add nothing).
+    #[test]
+    fn a_free_robot_rolls_down_a_slope_at_the_closed_form_rate() {
+        let alpha = 10f64.to_radians();
+        // Downhill along −x: uphill heading 0.
+        let p = Params {
+            plane_gravity: [-9.81 * alpha.sin(), 0.0],
+            ..params()
+        };
+        let model = SlipModel::new(p);
+        let grip = Friction {
+            mu_static: 0.7,
+            mu_kinetic: 0.7,
+        };
+        let normal = 9.81 * alpha.cos() * p.mass * 0.35;
+        let mut state = State::default();
+        let dt = 1e-3;
+        for _ in 0..1000 {
+            state = model
+                .step(&state, [0.0, 0.0], [normal, normal], [grip, grip], dt)
+                .state;
+        }
+        let rolling = -9.81 * alpha.sin() * p.mass
+            / (p.mass + 2.0 * p.wheel_inertia / (p.wheel_radius * p.wheel_radius));
+        assert!(
+            ((state.u() - rolling) / rolling).abs() < 0.01,
+            "u after 1 s {} m/s, rolling closed form {rolling}",
+            state.u()
+        );
+        // Facing across the slope (heading 90°) the same gravity is lateral: with the COM on
+        // the axle the wheels hold it and nothing moves (a COM behind the axle would yaw the
+        // robot downhill, as it does).
+        let model = SlipModel::new(Params {
+            com_offset: 0.0,
+            ..p
+        });
+        let mut across = State {
+            theta: std::f64::consts::FRAC_PI_2,
+            ..State::default()
+        };
+        for _ in 0..1000 {
+            across = model
+                .step(&across, [0.0, 0.0], [normal, normal], [grip, grip], dt)
+                .state;
+        }
+        assert!(
+            across.velocity[1].abs() < 1e-9 && across.x.abs() < 1e-9,
+            "{across:?}"
+        );
     }
 
     #[test]

@@ -207,8 +207,10 @@ pub(super) fn insert_wheel_joints(
     model: &RobotModel,
     bodies: &[RigidBodyHandle],
     params: &PhysicsParams,
+    normal_gravity: f64,
 ) -> [ImpulseJointHandle; 2] {
-    let statics = model.static_normal_loads(params.gravity);
+    // The tyre springs are sized by the loads into the ground (g cos α on a slope).
+    let statics = model.static_normal_loads(normal_gravity);
     let mut handles = Vec::new();
     for (side, w) in model.wheels.iter().enumerate() {
         let parent_pose = model.bodies[CHASSIS].pose_in_chassis;

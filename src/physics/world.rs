@@ -60,7 +60,8 @@ impl World {
         initial: &InitialState,
     ) -> World {
         let mut physics = PhysicsWorld::new();
-        physics.gravity = Vec3::new(0.0, 0.0, -params.gravity as f32);
+        let [gx, gy, gz] = surface.gravity(params.gravity);
+        physics.gravity = Vec3::new(gx as f32, gy as f32, gz as f32);
         let integration = &mut physics.integration_parameters;
         integration.dt = params.dt as f32;
         integration.num_solver_iterations = params.substeps;
@@ -80,7 +81,7 @@ impl World {
             let physics = &mut physics;
             physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
         }
-        let joints = insert_wheel_joints(&mut physics, model, &bodies, params);
+        let joints = insert_wheel_joints(&mut physics, model, &bodies, params, -gz);
 
         let wheel_handles = |side: usize| {
             let w = &model.wheels[side];
