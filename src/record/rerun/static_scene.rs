@@ -334,7 +334,8 @@ pub(super) fn log_ground(
         labels.push(if cell.friction.mu_static == surface.base.mu_static {
             String::new()
         } else {
-            format!("μ = {}", cell.friction.mu_static)
+            // A gradient's bands carry values like 0.6849999: two decimals say enough.
+            format!("μ = {}", (cell.friction.mu_static * 100.0).round() / 100.0)
         });
     }
     stream.log_static(
@@ -344,5 +345,19 @@ pub(super) fn log_ground(
             .with_labels(labels)
             .with_fill_mode(rerun::FillMode::Solid),
     )?;
+    // The ground is drawn level (the slope is in gravity): an arrow at the start shows which
+    // way is downhill.
+    if let Some(slope) = &surface.slope {
+        let [gx, gy, _] = surface.gravity(1.0);
+        let norm = gx.hypot(gy).max(1e-12);
+        stream.log_static(
+            "world/downhill",
+            &rerun::Arrows3D::from_vectors([[(gx / norm) as f32, (gy / norm) as f32, 0.0]])
+                .with_origins([[start[0] as f32, start[1] as f32, 0.02]])
+                .with_radii([0.02])
+                .with_colors([rerun::Color::from_rgb(200, 60, 200)])
+                .with_labels([format!("downhill: {}° slope", slope.angle_deg)]),
+        )?;
+    }
     Ok(())
 }
