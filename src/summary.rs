@@ -73,6 +73,8 @@ pub struct Summary {
 pub struct Definitions {
     /// RMSE.
     pub rmse_position: &'static str,
+    /// RMSE after the start-up transient.
+    pub rmse_after_transient: String,
     /// Slip.
     pub slipping: String,
     /// Energy.
@@ -94,6 +96,10 @@ impl Summary {
             steps,
             definitions: Definitions {
                 rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)",
+                rmse_after_transient: format!(
+                    "as rmse_position, over the physics steps from t = {} s on (null for a shorter run)",
+                    crate::metrics::TRANSIENT
+                ),
                 slipping: scene.physics.slip_criterion().describe(),
                 energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt",
             },

@@ -9,6 +9,11 @@ pub use comparison::{Confusion, SlipComparison};
 
 use crate::sample::Sample;
 
+/// The start-up transient of the paper scenes (s): the robot starts up to 10 m off the path
+/// and reaches it within ≈ 10–15 s at its command limits; [`Metrics::rmse_after_transient`]
+/// counts from here on.
+pub const TRANSIENT: f64 = 20.0;
+
 /// Running figures of merit.
 #[derive(Debug, Clone, Serialize)]
 pub struct Metrics {
@@ -24,8 +29,15 @@ pub struct Metrics {
     sum_sq_y: f64,
     #[serde(skip)]
     artefact_sums: ArtefactSums,
+    #[serde(skip)]
+    samples_after_transient: usize,
+    #[serde(skip)]
+    sum_sq_after_transient: f64,
     /// √(mean over steps of e_x² + e_y²), world-frame position error of Q (m).
     pub rmse_position: f64,
+    /// The same after the start-up transient, over the steps from t = [`TRANSIENT`] on (m);
+    /// NaN for a shorter run.
+    pub rmse_after_transient: f64,
     /// √(mean of e_x²) (m).
     pub rmse_x: f64,
     /// √(mean of e_y²) (m).
@@ -75,6 +87,9 @@ impl Metrics {
             dt,
             samples: 0,
             sum_sq: 0.0,
+            samples_after_transient: 0,
+            sum_sq_after_transient: 0.0,
+            rmse_after_transient: f64::NAN,
             sum_sq_x: 0.0,
             sum_sq_y: 0.0,
             rmse_position: 0.0,
@@ -115,6 +130,12 @@ impl Metrics {
         self.rmse_position = (self.sum_sq / n).sqrt();
         self.rmse_x = (self.sum_sq_x / n).sqrt();
         self.rmse_y = (self.sum_sq_y / n).sqrt();
+        if s.t >= TRANSIENT {
+            self.samples_after_transient += 1;
+            self.sum_sq_after_transient += e2;
+            self.rmse_after_transient =
+                (self.sum_sq_after_transient / self.samples_after_transient as f64).sqrt();
+        }
         let e = e2.sqrt();
         self.max_position_error = self.max_position_error.max(e);
         self.final_position_error = e;
@@ -226,9 +247,12 @@ fn number(v: &serde_json::Value) -> f64 {
 /// The unit of a [`Metrics`] field, as its doc comment gives it.
 fn unit_of(field: &str) -> &'static str {
     match field {
-        "rmse_position" | "rmse_x" | "rmse_y" | "max_position_error" | "final_position_error" => {
-            "m"
-        }
+        "rmse_position"
+        | "rmse_after_transient"
+        | "rmse_x"
+        | "rmse_y"
+        | "max_position_error"
+        | "final_position_error" => "m",
         "final_heading_error" => "rad",
         "slip_time" | "duration" => "s",
         "max_slip_ratio" => "1",
