@@ -123,7 +123,9 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("twmr starts");
-    std::thread::sleep(std::time::Duration::from_millis(600));
+    // Long enough for a run or so to finish (each takes ≈ 1 s here), so that the resumed sweep
+    // below has some to keep; either way its checks hold.
+    std::thread::sleep(std::time::Duration::from_millis(1800));
     assert!(
         Command::new("kill")
             .args(["-TERM", &child.id().to_string()])
@@ -151,6 +153,65 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     assert_eq!(statuses.len(), 6, "{table}");
     assert!(statuses.contains(&"interrupted"), "{statuses:?}");
     assert!(statuses.contains(&"not_started"), "{statuses:?}");
+
+    // Resumed, it runs only what was not done, and ends with the table of a sweep never
+    // interrupted, byte for byte.
+    let done = statuses.iter().filter(|s| **s == "completed").count();
+    let sweep = |out: &std::path::Path| {
+        twmr(&[
+            "sweep",
+            "scenes/circle.toml",
+            "--vary",
+            "ground.mu=0.3,0.4,0.5,0.6,0.7,0.8",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let resumed = sweep(&dir);
+    let stderr = String::from_utf8_lossy(&resumed.stderr);
+    assert!(resumed.status.success(), "{stderr}");
+    if done > 0 {
+        assert!(
+            stderr.contains(&format!("({done} kept from before")),
+            "{stderr}"
+        );
+    } else {
+        assert!(!stderr.contains("kept from before"), "{stderr}");
+    }
+    let whole = dir.join("uninterrupted");
+    assert!(sweep(&whole).status.success());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap(),
+        std::fs::read_to_string(whole.join("circle.sweep").join("table.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_run_that_tips_over_is_a_row_and_the_sweep_goes_on() {
+    // Braking from 1.5 m/s behind a creeping reference: at 60 m/s² the robot pitches over.
+    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-tip-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = twmr(&[
+        "sweep",
+        "scenes/circle.toml",
+        "--set",
+        "trajectory={type=\"line\",start=[0.0,0.0],heading=0.0,speed=0.05}",
+        "--set",
+        "duration=3",
+        "--set",
+        "initial.v=1.5",
+        "--vary",
+        "controller.a_max=3,60,2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let statuses: Vec<String> = rows(&dir.join("circle.sweep").join("table.csv"))
+        .iter()
+        .map(|r| r.split(',').nth(2).unwrap().to_string())
+        .collect();
+    assert_eq!(statuses, ["completed", "tipped_over", "completed"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
