@@ -55,9 +55,32 @@ fn column(header: &csv::StringRecord, name: &str, file: &Path) -> anyhow::Result
         })
 }
 
-/// The header of column `name` (with its unit), for an axis label.
+/// The header of column `index` (with its unit), for an axis label: a metric's header carries
+/// its unit; a varied scene key gets the unit of that key.
 fn header_of(header: &csv::StringRecord, index: usize) -> String {
-    header.get(index).unwrap_or("").to_string()
+    let h = header.get(index).unwrap_or("");
+    match scene_key_unit(h) {
+        Some(unit) if !h.contains(" [") => format!("{h} [{unit}]"),
+        _ => h.to_string(),
+    }
+}
+
+/// The unit of a dotted scene key, for the keys one sweeps over.
+fn scene_key_unit(key: &str) -> Option<&'static str> {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    Some(match last {
+        "dt" | "duration" | "step_time" | "fopid_memory" => "s",
+        "mu" | "mu_kinetic" | "mu_static" | "mu_from" | "mu_to" | "substeps" | "margin" => "1",
+        "v_max" | "speed" | "speed_after" | "v" => "m/s",
+        "a_max" => "m/s²",
+        "omega_max" | "omega" => "rad/s",
+        "alpha_max" => "rad/s²",
+        "angle_deg" | "uphill_heading_deg" => "°",
+        "radius" | "half_size" => "m",
+        "rate" => "Hz",
+        "gravity" => "m/s²",
+        _ => return None,
+    })
 }
 
 /// Reads `table` and plots `spec` to `out` (SVG, or PNG if `out` ends in `.png`).
