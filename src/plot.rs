@@ -119,7 +119,7 @@ pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<(
         }
         let label = si
             .and_then(|i| record.get(i))
-            .map(|v| format!("{} = {v}", header_of(&header, si.unwrap_or(0))))
+            .map(|v| format!("{} = {v}", header.get(si.unwrap_or(0)).unwrap_or("")))
             .unwrap_or_default();
         lines.entry(label).or_default().push((x, y));
     }
