@@ -6,7 +6,6 @@ use rapier3d::prelude::*;
 
 use super::convert::{to_pose, to_vec3};
 use super::params::PhysicsParams;
-use super::world::GROUND_TOP;
 use crate::initial::InitialState;
 use crate::robot::{CHASSIS, RobotModel, RobotSpec, Shape, WheelModel, WheelShape};
 use crate::surface::SurfaceMap;
@@ -65,6 +64,9 @@ pub(super) struct RobotColliders {
     pub(super) wheels: [ColliderHandle; 2],
     pub(super) caster: Vec<ColliderHandle>,
 }
+
+/// Height of the ground's top face (m).
+pub(super) const GROUND_TOP: f32 = 0.0;
 
 /// The ground: one fixed cuboid with its top face at z = 0.
 ///

@@ -3,8 +3,9 @@
 
 use rapier3d::prelude::*;
 
+use super::build::GROUND_TOP;
 use super::convert::from_vec3;
-use super::world::{GROUND_TOP, World};
+use super::world::World;
 use crate::measurement::{Measurement, WheelMeasurement};
 
 impl World {

@@ -16,9 +16,6 @@ use crate::surface::SurfaceMap;
 /// How long the robot settles on its contacts at rest before t = 0 (s).
 const SETTLE_TIME: f64 = 0.2;
 
-/// Height of the ground's top face (m).
-pub(super) const GROUND_TOP: f32 = 0.0;
-
 pub(super) struct WheelHandles {
     pub(super) body: RigidBodyHandle,
     pub(super) joint: ImpulseJointHandle,

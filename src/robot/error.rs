@@ -185,3 +185,15 @@ impl RobotError {
         }
     }
 }
+
+impl UrdfProblem {
+    /// A pose of `element` with a non-finite number.
+    pub(super) fn unphysical_origin(element: &str) -> Self {
+        UrdfProblem::Unphysical {
+            element: element.to_string(),
+            what: "<origin>",
+            value: "not finite".into(),
+            expected: "finite xyz and rpy",
+        }
+    }
+}

@@ -8,7 +8,6 @@ use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::error::UrdfProblem;
 use super::model::parallel_axis;
-use super::urdf::unphysical_origin;
 use super::{BodyModel, ColliderModel, MeshFile, Shape, VisualGeometry, VisualModel};
 
 pub(super) fn rgba(c: &[f64; 4]) -> [f32; 4] {
@@ -109,7 +108,8 @@ impl BodyBuilder {
     ) -> Result<(), UrdfProblem> {
         self.model.links.push(link.name.clone());
         let element = format!("link `{}`", link.name);
-        let origin = |p: &urdf_rs::Pose| pose(p).ok_or_else(|| unphysical_origin(&element));
+        let origin =
+            |p: &urdf_rs::Pose| pose(p).ok_or_else(|| UrdfProblem::unphysical_origin(&element));
         let inertial = &link.inertial;
         let mass = inertial.mass.value;
         if !(mass.is_finite() && mass >= 0.0) {

@@ -113,16 +113,6 @@ fn xml_depth(text: &str) -> usize {
     deepest
 }
 
-/// A pose with a non-finite number.
-pub(super) fn unphysical_origin(element: &str) -> UrdfProblem {
-    UrdfProblem::Unphysical {
-        element: element.to_string(),
-        what: "<origin>",
-        value: "not finite".into(),
-        expected: "finite xyz and rpy",
-    }
-}
-
 /// The right wheel is a different joint, to the right of the left one, and both have a radius.
 fn check_wheel_pair(right: &WheelModel, left: &WheelModel) -> Result<(), UrdfProblem> {
     if right.joint == left.joint {
@@ -333,8 +323,9 @@ impl<'a> UrdfReader<'a> {
                 warnings,
             )?;
             for joint in self.robot.joints.iter().filter(|j| j.parent.link == p.link) {
-                let origin = pose(&joint.origin)
-                    .ok_or_else(|| unphysical_origin(&format!("joint `{}`", joint.name)))?;
+                let origin = pose(&joint.origin).ok_or_else(|| {
+                    UrdfProblem::unphysical_origin(&format!("joint `{}`", joint.name))
+                })?;
                 let is_wheel =
                     joint.name == spec.wheel_right_joint || joint.name == spec.wheel_left_joint;
                 if is_wheel {
