@@ -329,6 +329,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(130));
             }
+            let unrecorded = outcomes
+                .iter()
+                .filter(|o| o.result().is_some_and(|r| r.status == "recording_failed"))
+                .count();
+            if unrecorded > 0 {
+                eprintln!(
+                    "error: {unrecorded} runs could not write their recording (status recording_failed in the table)"
+                );
+                return Ok(ExitCode::FAILURE);
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench {
