@@ -31,6 +31,7 @@ pub mod control;
 pub mod physics;
 pub mod robot;
 pub mod surface;
+pub mod terrain;
 pub mod trajectory;
 
 // The loop and its observers.

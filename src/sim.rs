@@ -17,6 +17,7 @@ use crate::sample::{Sample, Status};
 use crate::scene::Scene;
 use crate::slip::SlipCriterion;
 use crate::surface::SurfaceMap;
+use crate::terrain::Terrain;
 use crate::trajectory::Trajectory;
 
 /// A run of one scene, stepped by [`Simulation::step`] or driven by [`Simulation::run`].
@@ -46,8 +47,12 @@ impl Simulation {
         let control_dt = scene.physics.dt * steps_per_control as f64;
         let slip = scene.physics.slip_criterion();
         let loads = model
-            // Into the ground: g cos α on a slope.
-            .load_model(-surface.gravity(scene.physics.gravity)[2])
+            // Into the ground under the start: g cos α on a slope.
+            .load_model(
+                Terrain::new(surface, scene.physics.gravity)
+                    .gravity_at(scene.initial.x, scene.initial.y)
+                    .1,
+            )
             .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
         Simulation {
             world: World::new(model, surface, &scene.robot, &scene.physics, &scene.initial),

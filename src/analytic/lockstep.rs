@@ -18,6 +18,7 @@ use crate::normal_force::NormalForces;
 use crate::robot::{LoadModel, RobotModel, WheelModel};
 use crate::slip::SlipCriterion;
 use crate::surface::{Friction, SurfaceMap};
+use crate::terrain::Terrain;
 
 /// What the analytic side says at one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -60,6 +61,8 @@ pub struct AnalyticSample {
 pub struct AnalyticModels {
     model: SlipModel,
     surface: SurfaceMap,
+    /// Where gravity is split along and into the ground under each model's robot.
+    terrain: Terrain,
     loads: LoadModel,
     predictor_normals: NormalForces,
     slip: SlipCriterion,
@@ -104,9 +107,9 @@ impl AnalyticModels {
         paper_normal_force: f64,
         slip: SlipCriterion,
     ) -> Self {
-        let [gx, gy, _] = surface.gravity(gravity);
+        let terrain = Terrain::new(surface, gravity);
         let planar = Params {
-            plane_gravity: [gx, gy],
+            plane_gravity: terrain.gravity_at(initial.x, initial.y).0,
             ..Params::new(robot)
         };
         let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
@@ -119,6 +122,7 @@ impl AnalyticModels {
         AnalyticModels {
             model: SlipModel::new(planar),
             surface: surface.clone(),
+            terrain,
             loads,
             predictor_normals: NormalForces::new(params.normal_force, paper_normal_force, loads),
             slip,
@@ -153,9 +157,14 @@ impl AnalyticModels {
         let applied = motor(&measured);
         let loads = self.loads.at(self.twin_accel.0, self.twin_accel.1);
         let twin_normal = [loads[0], loads[1]];
+        // Gravity along the ground under each robot (parry3d's normal there).
+        self.model
+            .set_plane_gravity(self.terrain.gravity_at(twin.x, twin.y).0);
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);
+        self.model
+            .set_plane_gravity(self.terrain.gravity_at(measured.x, measured.y).0);
 
         let normal = self.predictor_normals.resolve(m);
         let friction = self.friction(&measured);

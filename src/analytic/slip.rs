@@ -109,6 +109,12 @@ impl SlipModel {
         &self.params
     }
 
+    /// Sets gravity along the ground (world x, y, m/s²) for the next steps: it enters the
+    /// free forces only, not the mass matrix.
+    pub fn set_plane_gravity(&mut self, plane_gravity: [f64; 2]) {
+        self.params.plane_gravity = plane_gravity;
+    }
+
     fn apply(&self, v: &mut Vector5<f64>, wheel: usize, impulse: &Vector2<f64>) {
         let j = &self.jacobian[wheel];
         let generalized = j[0].transpose() * impulse.x + j[1].transpose() * impulse.y;

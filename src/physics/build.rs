@@ -9,6 +9,7 @@ use super::params::PhysicsParams;
 use crate::initial::InitialState;
 use crate::robot::{CHASSIS, RobotModel, RobotSpec, Shape, WheelModel, WheelShape};
 use crate::surface::SurfaceMap;
+use crate::terrain::Terrain;
 
 /// A Rapier collider for a URDF primitive at `pose` (body frame).
 pub(super) fn collider_for(shape: &Shape, pose: &Isometry3<f64>) -> ColliderBuilder {
@@ -74,11 +75,14 @@ pub(super) const GROUND_TOP: f32 = 0.0;
 /// coplanar cuboids meets the neighbour's edge (measured: 600 N spikes on the caster and wheel
 /// spin-up at the seams). Instead the contact hook gives each contact the μ of the map at its
 /// point. Pair μ = surface μ × body factor (Multiply on both sides).
-pub(super) fn insert_ground(physics: &mut PhysicsWorld, surface: &SurfaceMap) -> ColliderHandle {
-    const GROUND_HALF_THICKNESS: f32 = 0.5;
-    let h = surface.half_size as f32;
-    let mut ground = ColliderBuilder::cuboid(h, h, GROUND_HALF_THICKNESS)
-        .translation(Vec3::new(0.0, 0.0, GROUND_TOP - GROUND_HALF_THICKNESS))
+pub(super) fn insert_ground(
+    physics: &mut PhysicsWorld,
+    surface: &SurfaceMap,
+    terrain: &Terrain,
+) -> ColliderHandle {
+    let (shape, centre_z) = terrain.ground_shape();
+    let mut ground = ColliderBuilder::new(shape)
+        .translation(Vec3::new(0.0, 0.0, GROUND_TOP + centre_z as f32))
         .friction(surface.base.mu_static as f32)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0);

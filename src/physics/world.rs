@@ -12,6 +12,7 @@ use crate::robot::{CHASSIS, RobotModel, RobotSpec, WheelModel, WheelShape};
 use crate::sample::BodyPoses;
 use crate::slip::SlipCriterion;
 use crate::surface::SurfaceMap;
+use crate::terrain::Terrain;
 
 /// How long the robot settles on its contacts at rest before t = 0 (s).
 const SETTLE_TIME: f64 = 0.2;
@@ -57,6 +58,7 @@ impl World {
         initial: &InitialState,
     ) -> World {
         let mut physics = PhysicsWorld::new();
+        let terrain = Terrain::new(surface, params.gravity);
         let [gx, gy, gz] = surface.gravity(params.gravity);
         physics.gravity = Vec3::new(gx as f32, gy as f32, gz as f32);
         let integration = &mut physics.integration_parameters;
@@ -68,7 +70,7 @@ impl World {
         integration.warmstart_coefficient = params.warmstart as f32;
         integration.friction_in_bias_pass = params.friction_in_bias_pass;
 
-        let ground = insert_ground(&mut physics, surface);
+        let ground = insert_ground(&mut physics, surface, &terrain);
         let bodies = insert_bodies(&mut physics, model, initial);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only

@@ -1,0 +1,119 @@
+//! The ground's geometry and the queries the analytic side needs: the height and normal of the
+//! ground under a point, by parry3d ray casts, and gravity split there into its part along the
+//! ground and its part into it. The physics builds its ground collider from the same shape, so
+//! that terrain shapes other than the plane can grow here.
+//!
+//! The scene's frame is the ground's: a slope turns gravity (see [`SurfaceMap::gravity`]), not
+//! the plane, so on a uniform incline the normal is z everywhere and the split below gives
+//! g sin α along and g cos α into the ground.
+
+use nalgebra::Vector3;
+use parry3d::math::Vector;
+use parry3d::query::{Ray, RayCast};
+use parry3d::shape::{Cuboid, SharedShape};
+
+use crate::surface::SurfaceMap;
+
+/// Half the thickness of the ground slab under its top face at z = 0 (m).
+pub const GROUND_HALF_THICKNESS: f64 = 0.5;
+
+/// Where the rays that find the ground start, above z = 0 (m).
+const RAY_START: f64 = 100.0;
+
+/// The ground under a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GroundPoint {
+    /// Height of the ground's surface (m).
+    pub height: f64,
+    /// Its outward unit normal.
+    pub normal: Vector3<f64>,
+}
+
+/// The ground's shape and the gravity over it.
+#[derive(Debug, Clone)]
+pub struct Terrain {
+    /// The ground slab, centred at z = −[`GROUND_HALF_THICKNESS`].
+    ground: Cuboid,
+    /// Gravity in the scene's frame (m/s²).
+    gravity: Vector3<f64>,
+}
+
+impl Terrain {
+    /// The terrain of `surface` under gravity of magnitude `g`.
+    pub fn new(surface: &SurfaceMap, g: f64) -> Self {
+        let h = surface.half_size as f32;
+        Terrain {
+            ground: Cuboid::new(Vector::new(h, h, GROUND_HALF_THICKNESS as f32)),
+            gravity: Vector3::from(surface.gravity(g)),
+        }
+    }
+
+    /// The ground's collision shape and the height of its centre (m), for the physics.
+    pub fn ground_shape(&self) -> (SharedShape, f64) {
+        (SharedShape::new(self.ground), -GROUND_HALF_THICKNESS)
+    }
+
+    /// The ground under (x, y): a ray cast straight down; `None` off the ground.
+    pub fn under(&self, x: f64, y: f64) -> Option<GroundPoint> {
+        // In the slab's own frame (centred at z = −half thickness).
+        let origin = Vector::new(
+            x as f32,
+            y as f32,
+            (RAY_START + GROUND_HALF_THICKNESS) as f32,
+        );
+        let ray = Ray::new(origin, Vector::new(0.0, 0.0, -1.0));
+        let hit = self
+            .ground
+            .cast_local_ray_and_get_normal(&ray, f32::MAX, true)?;
+        let n = hit.normal;
+        Some(GroundPoint {
+            height: RAY_START - hit.time_of_impact as f64,
+            normal: Vector3::new(n.x as f64, n.y as f64, n.z as f64).normalize(),
+        })
+    }
+
+    /// Gravity at (x, y) split by the ground's normal n there: the part along the ground,
+    /// g − (g·n) n, as world (x, y) (m/s²), and the part into it, −g·n (m/s²). Off the ground:
+    /// as if the ground went on.
+    pub fn gravity_at(&self, x: f64, y: f64) -> ([f64; 2], f64) {
+        let n = self.under(x, y).map_or(Vector3::z(), |p| p.normal);
+        let into = -self.gravity.dot(&n);
+        let along = self.gravity + n * into;
+        ([along.x, along.y], into)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::{GroundSpec, SlopeSpec};
+
+    #[test]
+    fn the_ground_is_found_under_a_point_and_gravity_splits_by_its_normal() {
+        let level = Terrain::new(&SurfaceMap::new(&GroundSpec::default()), 9.81);
+        let p = level.under(3.0, -2.0).expect("on the ground");
+        assert!(
+            p.height.abs() < 1e-4 && (p.normal - Vector3::z()).norm() < 1e-6,
+            "{p:?}"
+        );
+        assert!(level.under(60.0, 0.0).is_none(), "off the 50 m ground");
+        assert_eq!(level.gravity_at(0.0, 0.0), ([0.0, 0.0], 9.81));
+        let sloped = Terrain::new(
+            &SurfaceMap::new(&GroundSpec {
+                slope: Some(SlopeSpec {
+                    angle_deg: 30.0,
+                    uphill_heading_deg: 90.0,
+                }),
+                ..GroundSpec::default()
+            }),
+            10.0,
+        );
+        let ([ax, ay], into) = sloped.gravity_at(1.0, 1.0);
+        // Downhill is −y; g sin 30° = 5 along, g cos 30° = 8.66 into the ground.
+        assert!(ax.abs() < 1e-9 && (ay + 5.0).abs() < 1e-9, "{ax} {ay}");
+        assert!(
+            (into - 10.0 * 30f64.to_radians().cos()).abs() < 1e-9,
+            "{into}"
+        );
+    }
+}
