@@ -48,6 +48,11 @@ impl Terrain {
         }
     }
 
+    /// Gravity in the scene's frame (m/s²).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
     /// The ground's collision shape and the height of its centre (m), for the physics.
     pub fn ground_shape(&self) -> (SharedShape, f64) {
         (SharedShape::new(self.ground), -GROUND_HALF_THICKNESS)

@@ -2,6 +2,13 @@
 
 use std::process::Command;
 
+/// An empty directory of this test process, named `name`.
+fn fresh_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 fn twmr(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_twmr"))
         .args(args)
@@ -11,8 +18,7 @@ fn twmr(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn sweep_runs_every_combination_and_matches_single_runs() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("sweep");
     let out = dir.to_str().unwrap();
     let sweep = twmr(&[
         "sweep",
@@ -87,7 +93,7 @@ fn sweep_runs_every_combination_and_matches_single_runs() {
 
 #[test]
 fn a_bad_variation_is_rejected_before_any_run() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-bad-{}", std::process::id()));
+    let dir = fresh_dir("sweep-bad");
     let out = twmr(&[
         "sweep",
         "scenes/circle.toml",
@@ -107,8 +113,18 @@ fn a_bad_variation_is_rejected_before_any_run() {
 
 #[test]
 fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-int-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("sweep-int");
+    // Two of the six runs done beforehand (a sweep of them alone), so that the resumed sweep
+    // below has runs to keep whatever the timing of the interruption.
+    let first = twmr(&[
+        "sweep",
+        "scenes/circle.toml",
+        "--vary",
+        "ground.mu=0.3,0.4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(first.status.success());
     let child = Command::new(env!("CARGO_BIN_EXE_twmr"))
         .args([
             "sweep",
@@ -123,9 +139,7 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("twmr starts");
-    // Long enough for a run or so to finish (each takes ≈ 1 s here), so that the resumed sweep
-    // below has some to keep; either way its checks hold.
-    std::thread::sleep(std::time::Duration::from_millis(1800));
+    std::thread::sleep(std::time::Duration::from_millis(600));
     assert!(
         Command::new("kill")
             .args(["-TERM", &child.id().to_string()])
@@ -157,6 +171,7 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     // Resumed, it runs only what was not done, and ends with the table of a sweep never
     // interrupted, byte for byte.
     let done = statuses.iter().filter(|s| **s == "completed").count();
+    assert!(done >= 2, "{statuses:?}");
     let sweep = |out: &std::path::Path| {
         twmr(&[
             "sweep",
@@ -170,14 +185,10 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     let resumed = sweep(&dir);
     let stderr = String::from_utf8_lossy(&resumed.stderr);
     assert!(resumed.status.success(), "{stderr}");
-    if done > 0 {
-        assert!(
-            stderr.contains(&format!("({done} kept from before")),
-            "{stderr}"
-        );
-    } else {
-        assert!(!stderr.contains("kept from before"), "{stderr}");
-    }
+    assert!(
+        stderr.contains(&format!("({done} kept from before")),
+        "{stderr}"
+    );
     let whole = dir.join("uninterrupted");
     assert!(sweep(&whole).status.success());
     assert_eq!(
@@ -190,8 +201,7 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
 #[test]
 fn a_run_that_tips_over_is_a_row_and_the_sweep_goes_on() {
     // Braking from 1.5 m/s behind a creeping reference: at 60 m/s² the robot pitches over.
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-tip-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("sweep-tip");
     let o = twmr(&[
         "sweep",
         "scenes/circle.toml",
@@ -217,7 +227,7 @@ fn a_run_that_tips_over_is_a_row_and_the_sweep_goes_on() {
 
 #[test]
 fn a_sweep_too_large_or_with_duplicates_is_refused_before_any_run() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-dup-{}", std::process::id()));
+    let dir = fresh_dir("sweep-dup");
     for (vary, must) in [
         (&["ground.mu=0.1,0.1"][..], "given twice"),
         (&["ground.mu=0.1,0.2", "ground.mu=0.3"][..], "varied twice"),
@@ -289,8 +299,7 @@ fn rows(table: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-experiment-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("experiment");
     let file = experiment_file(&dir);
     let out = dir.join("out");
     let run = |extra: &[&str]| {
@@ -352,8 +361,7 @@ fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
 
 #[test]
 fn shards_merged_give_the_unsharded_table() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-shards-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("shards");
     let file = experiment_file(&dir);
     let sweep = |out: &std::path::Path, extra: &[&str]| {
         let mut args = vec![
@@ -416,8 +424,7 @@ fn shards_merged_give_the_unsharded_table() {
 
 #[test]
 fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-sweep-compare-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("sweep-compare");
     let o = twmr(&[
         "sweep",
         "scenes/slip_step.toml",

@@ -367,13 +367,7 @@ mod tests {
     /// d = D sin(3t), D = 3 N below the switching gain K_v = 5 N: returns the largest |E_v| and
     /// |s_v| = |E_v + λ∫E_v| after the first 2 s.
     fn disturbed(law: VelocityLaw) -> (f64, f64) {
-        let plant = Plant {
-            effective_mass: 10.0,
-            effective_yaw_inertia: 0.5,
-            wheel_radius: 0.1,
-            half_track: 0.2,
-            mass_times_com_offset: 0.0,
-        };
+        let plant = point_mass();
         let smc = SmcGains::default();
         let mut control = VelocityLoop::new(law, PaperGains::default(), smc, FopidGains::default());
         let command = VelocityCommand {
@@ -398,16 +392,21 @@ mod tests {
         (max_e, max_s)
     }
 
-    /// A speed step 0 → 1 m/s on a point mass whose force is limited to 2 N (a traction limit)
-    /// for the 5 s it takes: returns the overshoot of v over 1 m/s afterwards.
-    fn overshoot_after_saturation(anti_windup: bool) -> f64 {
-        let plant = Plant {
+    /// A 10 kg point mass with its COM on the axle.
+    fn point_mass() -> Plant {
+        Plant {
             effective_mass: 10.0,
             effective_yaw_inertia: 0.5,
             wheel_radius: 0.1,
             half_track: 0.2,
             mass_times_com_offset: 0.0,
-        };
+        }
+    }
+
+    /// A speed step 0 → 1 m/s on a point mass whose force is limited to 2 N (a traction limit)
+    /// for the 5 s it takes: returns the overshoot of v over 1 m/s afterwards.
+    fn overshoot_after_saturation(anti_windup: bool) -> f64 {
+        let plant = point_mass();
         let smc = SmcGains {
             smc_anti_windup: anti_windup,
             ..SmcGains::default()

@@ -296,11 +296,9 @@ impl Sweep {
                     if shard.is_some_and(|s| !s.has(i)) {
                         return Ok(Outcome::OtherShard);
                     }
-                    if !force && let Some(summary) = kept_summary(run, &options) {
+                    if !force && let Some(kept) = kept_result(run, &options) {
                         on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        let compare = OutputPaths::new(&options.out_dir, &run.scene).compare;
-                        let comparison = read_json(&compare);
-                        return Ok(Outcome::Kept(result_of(&summary, comparison.as_ref())));
+                        return Ok(Outcome::Kept(kept));
                     }
                     if interrupt.load(Ordering::Relaxed) {
                         return Ok(Outcome::NotStarted);
@@ -373,12 +371,11 @@ fn write_outputs(
     Ok((written, warnings))
 }
 
-/// The summary of `run` on disk, if it is of the same resolved scene, not interrupted, and
-/// the files `options` asks for are beside it.
-fn kept_summary(run: &SweepRun, options: &RunOptions) -> Option<serde_json::Value> {
+/// The result of `run` on disk, if its summary is of the same resolved scene, not
+/// interrupted, and the files `options` asks for are beside it.
+fn kept_result(run: &SweepRun, options: &RunOptions) -> Option<RunResult> {
     let paths = OutputPaths::new(&options.out_dir, &run.scene);
-    let text = std::fs::read_to_string(&paths.summary).ok()?;
-    let summary: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let summary = read_json(&paths.summary)?;
     let finished = !matches!(
         summary["status"].as_str(),
         Some("interrupted" | "recording_failed") | None
@@ -387,7 +384,12 @@ fn kept_summary(run: &SweepRun, options: &RunOptions) -> Option<serde_json::Valu
     let files = (!options.csv || paths.csv.is_file())
         && (!options.rrd || paths.rrd.is_file())
         && (!run.scene.analytic.enabled || paths.compare.is_file());
-    (finished && same_scene && files).then_some(summary)
+    (finished && same_scene && files).then(|| with_comparison(&summary, &paths.compare))
+}
+
+/// What the table needs of a run's `summary`, with its comparison if `compare_path` has one.
+fn with_comparison(summary: &serde_json::Value, compare_path: &Path) -> RunResult {
+    result_of(summary, read_json(compare_path).as_ref())
 }
 
 /// Joins the folders of a sharded sweep (or of one sweep run in parts): the plan is read from
@@ -428,13 +430,9 @@ pub fn merge(
             let found: Vec<RunResult> = dirs
                 .iter()
                 .filter_map(|d| {
-                    let text =
-                        std::fs::read_to_string(d.join(format!("{}.summary.json", run.name)))
-                            .ok()?;
-                    let comparison = read_json(&d.join(format!("{}.compare.json", run.name)));
-                    serde_json::from_str(&text)
-                        .ok()
-                        .map(|s: serde_json::Value| result_of(&s, comparison.as_ref()))
+                    let summary = read_json(&d.join(format!("{}.summary.json", run.name)))?;
+                    let compare = d.join(format!("{}.compare.json", run.name));
+                    Some(with_comparison(&summary, &compare))
                 })
                 .collect();
             let best = found

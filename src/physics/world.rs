@@ -59,8 +59,8 @@ impl World {
     ) -> World {
         let mut physics = PhysicsWorld::new();
         let terrain = Terrain::new(surface, params.gravity);
-        let [gx, gy, gz] = surface.gravity(params.gravity);
-        physics.gravity = Vec3::new(gx as f32, gy as f32, gz as f32);
+        let g = terrain.gravity();
+        physics.gravity = Vec3::new(g.x as f32, g.y as f32, g.z as f32);
         let integration = &mut physics.integration_parameters;
         integration.dt = params.dt as f32;
         integration.num_solver_iterations = params.substeps;
@@ -80,7 +80,7 @@ impl World {
             let physics = &mut physics;
             physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
         }
-        let joints = insert_wheel_joints(&mut physics, model, &bodies, params, -gz);
+        let joints = insert_wheel_joints(&mut physics, model, &bodies, params, -g.z);
 
         let wheel_handles = |side: usize| {
             let w = &model.wheels[side];
