@@ -36,16 +36,23 @@ pub struct Terrain {
     ground: Cuboid,
     /// Gravity in the scene's frame (m/s²).
     gravity: Vector3<f64>,
+    /// [`Self::gravity_at`] where it is the same everywhere (one plane: today's only
+    /// terrain), queried once; the analytic models ask at every step.
+    uniform_split: Option<([f64; 2], f64)>,
 }
 
 impl Terrain {
     /// The terrain of `surface` under gravity of magnitude `g`.
     pub fn new(surface: &SurfaceMap, g: f64) -> Self {
         let h = surface.half_size as f32;
-        Terrain {
+        let mut terrain = Terrain {
             ground: Cuboid::new(Vector::new(h, h, GROUND_HALF_THICKNESS as f32)),
             gravity: Vector3::from(surface.gravity(g)),
-        }
+            uniform_split: None,
+        };
+        // The slab's top face is one plane, and off it the ground is taken to go on.
+        terrain.uniform_split = Some(terrain.split_at(0.0, 0.0));
+        terrain
     }
 
     /// Gravity in the scene's frame (m/s²).
@@ -81,6 +88,11 @@ impl Terrain {
     /// g − (g·n) n, as world (x, y) (m/s²), and the part into it, −g·n (m/s²). Off the ground:
     /// as if the ground went on.
     pub fn gravity_at(&self, x: f64, y: f64) -> ([f64; 2], f64) {
+        self.uniform_split.unwrap_or_else(|| self.split_at(x, y))
+    }
+
+    /// [`Self::gravity_at`] by a query at (x, y).
+    fn split_at(&self, x: f64, y: f64) -> ([f64; 2], f64) {
         let n = self.under(x, y).map_or(Vector3::z(), |p| p.normal);
         let into = -self.gravity.dot(&n);
         let along = self.gravity + n * into;

@@ -113,9 +113,13 @@ impl Params {
         let (m, d) = (self.mass, self.com_offset);
         let (u, w, r) = (v[0], v[1], v[2]);
         let [gx, gy] = self.plane_gravity;
-        let (sin, cos) = theta.sin_cos();
-        let gravity_u = m * (gx * cos + gy * sin);
-        let gravity_w = m * (-gx * sin + gy * cos);
+        // Level ground (the common case) needs no trigonometry per step.
+        let (gravity_u, gravity_w) = if gx == 0.0 && gy == 0.0 {
+            (0.0, 0.0)
+        } else {
+            let (sin, cos) = theta.sin_cos();
+            (m * (gx * cos + gy * sin), m * (-gx * sin + gy * cos))
+        };
         Vector5::new(
             m * r * (w + d * r) + gravity_u,
             -m * r * u + gravity_w,
