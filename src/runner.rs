@@ -336,6 +336,27 @@ pub fn run_scene(
     })
 }
 
+/// Runs a scene to the end (or until `interrupt` is set) for its figures only: no recording,
+/// no files. The same simulation and metrics as [`run_scene`], so its summary is the one
+/// `twmr run --no-rrd --no-csv` writes; a tune scores its candidates with it.
+pub fn score_scene(scene: &Scene, model: &RobotModel, interrupt: &AtomicBool) -> Summary {
+    let surface = SurfaceMap::new(&scene.ground);
+    let mut sim = Simulation::new(scene, model, &surface);
+    let mut metrics = Metrics::new(scene.physics.dt);
+    let status = sim.run(
+        interrupt,
+        |sample| -> Result<(), std::convert::Infallible> {
+            metrics.add(sample);
+            Ok(())
+        },
+    );
+    let status = match status {
+        Ok(status) => status,
+        Err(never) => match never {},
+    };
+    Summary::new(scene, model, status, sim.steps_taken(), metrics)
+}
+
 /// Writes `contents` to a pending output, naming the final file in the error.
 fn write_file(file: &PartialFile, contents: String) -> anyhow::Result<()> {
     std::fs::write(file.partial(), contents)

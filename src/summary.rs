@@ -79,6 +79,8 @@ pub struct Definitions {
     pub slipping: String,
     /// Energy.
     pub energy: &'static str,
+    /// Torque variation.
+    pub torque_variation: &'static str,
 }
 
 impl Summary {
@@ -102,6 +104,7 @@ impl Summary {
                 ),
                 slipping: scene.physics.slip_criterion().describe(),
                 energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt",
+                torque_variation: "total variation of each wheel's applied torque, sum over physics steps k of |tau_k - tau_(k-1)|",
             },
             metrics,
             robot: RobotFigures::new(model, scene.physics.gravity),

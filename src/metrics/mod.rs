@@ -33,6 +33,8 @@ pub struct Metrics {
     samples_after_transient: usize,
     #[serde(skip)]
     sum_sq_after_transient: f64,
+    #[serde(skip)]
+    last_torque: Option<[f64; 2]>,
     /// √(mean over steps of e_x² + e_y²), world-frame position error of Q (m).
     pub rmse_position: f64,
     /// The same after the start-up transient, over the steps from t = [`TRANSIENT`] on (m);
@@ -58,6 +60,10 @@ pub struct Metrics {
     pub energy: f64,
     /// max |applied torque| `[right, left]` (N·m).
     pub max_torque: [f64; 2],
+    /// Total variation of the applied torque, Σ_k |τ_k − τ_(k−1)| over the steps
+    /// `[right, left]` (N·m): how much the control signal moves (its continuity, the paper's
+    /// sec. 6 second objective); a constant torque gives 0, chattering a large value.
+    pub torque_variation: [f64; 2],
     /// Mean sideslip of Q per unit centripetal acceleration, w/(u·ω), over the steps that turn
     /// (|u·ω| ≥ 0.05 m/s²) with no wheel slipping (s); null if there are none. Rigid rolling
     /// contacts allow 0.
@@ -103,6 +109,8 @@ impl Metrics {
             max_slip_speed: [0.0; 2],
             energy: 0.0,
             max_torque: [0.0; 2],
+            torque_variation: [0.0; 2],
+            last_torque: None,
             sideslip_ratio: f64::NAN,
             max_sideslip_speed: 0.0,
             friction_direction_error: [f64::NAN; 2],
@@ -152,7 +160,11 @@ impl Metrics {
             }
             self.energy += (s.applied_torque[i] * w.spin_rate).max(0.0) * self.dt;
             self.max_torque[i] = self.max_torque[i].max(s.applied_torque[i].abs());
+            if let Some(last) = self.last_torque {
+                self.torque_variation[i] += (s.applied_torque[i] - last[i]).abs();
+            }
         }
+        self.last_torque = Some(s.applied_torque);
         self.add_artefacts(s);
         self.duration = s.t;
     }
@@ -258,7 +270,7 @@ fn unit_of(field: &str) -> &'static str {
         "max_slip_ratio" => "1",
         "max_slip_speed" => "m/s",
         "energy" => "J",
-        "max_torque" => "N*m",
+        "max_torque" | "torque_variation" => "N*m",
         "sideslip_ratio" => "s",
         "max_sideslip_speed" => "m/s",
         "friction_direction_error" | "max_friction_direction_error" => "rad",
