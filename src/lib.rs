@@ -47,3 +47,4 @@ pub mod experiment;
 pub mod plot;
 pub mod runner;
 pub mod scene;
+pub mod tune;

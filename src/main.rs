@@ -114,6 +114,33 @@ enum Command {
         #[arg(long, value_name = "METRICS", value_delimiter = ',')]
         table: Vec<String>,
     },
+    /// Tune gains under slip: score candidates on the tune file's cases in contact physics
+    /// with NSGA-II (a Pareto front) or CMA-ES (one weighted score), in parallel. Writes
+    /// <out>/<name>.tune/: evaluations.csv, best.toml, pareto.csv, validation.md and plots.
+    /// Resumes from its evaluations.csv when run again.
+    Tune {
+        /// The tune file (TOML), e.g. scenes/tune/paper.toml.
+        file: PathBuf,
+        /// Override a scene value in every case (after the file's [set]).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+        /// Output directory (created if missing).
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Runs at once (0: one per core). The result does not depend on it.
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Start again, discarding the evaluations logged before.
+        #[arg(long)]
+        force: bool,
+        /// Spend this many evaluations instead of the file's optimizer.evaluations (a quick
+        /// look; a changed budget is another tune, so it needs --force over an earlier one).
+        #[arg(long, value_name = "N")]
+        evaluations: Option<usize>,
+        /// Use this optimizer instead of the file's optimizer.method: nsga2 or cmaes.
+        #[arg(long, value_name = "METHOD")]
+        method: Option<String>,
+    },
     /// Measure steps per second: raw Rapier stepping, the closed loop, the closed loop with the
     /// analytic models, and with recording at the scene's record rate.
     Bench {
@@ -366,6 +393,22 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             print!("{}", twmr_sim::bench::bench(&scene, &model, repeat)?);
             Ok(ExitCode::SUCCESS)
         }
+        Command::Tune {
+            file,
+            overrides,
+            out,
+            jobs,
+            force,
+            evaluations,
+            method,
+        } => tune_command(
+            &file,
+            &overrides,
+            &out,
+            jobs,
+            force,
+            (evaluations, method.as_deref()),
+        ),
         Command::Check { scene, overrides } => {
             let scene = input(Scene::load(&scene, &overrides))?;
             let model = input(load_robot(&scene))?;
@@ -455,6 +498,103 @@ fn progress_bar(len: usize, template: &str) -> indicatif::ProgressBar {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
+}
+
+/// `tune`: runs the tune (resuming), then writes its results.
+fn tune_command(
+    file: &std::path::Path,
+    overrides: &[String],
+    out: &std::path::Path,
+    jobs: usize,
+    force: bool,
+    (evaluations, method): (Option<usize>, Option<&str>),
+) -> anyhow::Result<ExitCode> {
+    use twmr_sim::tune::{Tune, TuneSpec};
+    if jobs > 1024 {
+        return Err(BadInput(anyhow::anyhow!(
+            "--jobs {jobs}: expected at most 1024 (0: one per core)"
+        ))
+        .into());
+    }
+    let mut spec = input(TuneSpec::load(file, overrides))?;
+    if let Some(m) = method {
+        input(spec.set_method(m))?;
+    }
+    if let Some(n) = evaluations {
+        input(spec.set_evaluations(n))?;
+    }
+    let tune = input(Tune::plan(spec, out))?;
+    let budget = tune.spec.optimizer.evaluations;
+    eprintln!(
+        "tune {}: {} parameters, {} objectives, {} cases (+{} held out), up to {budget} evaluations by {:?}",
+        tune.spec.name,
+        tune.spec.parameters.len(),
+        tune.spec.objectives.len(),
+        tune.spec.cases.len(),
+        tune.spec.holdout.len(),
+        tune.spec.optimizer.method
+    );
+    let interrupt = interrupt_on_ctrl_c()?;
+    let bar = progress_bar(
+        budget,
+        "{prefix} [{bar:30}] {pos}/{len} evaluations  {msg}  {elapsed}",
+    );
+    bar.set_prefix(tune.spec.name.clone());
+    let report = tune.run(jobs, force, &interrupt, |n, best| {
+        bar.set_position(n as u64);
+        if best.is_finite() {
+            bar.set_message(format!("best score {best:.4}"));
+        }
+    })?;
+    bar.finish_and_clear();
+    let log = tune.dir.join("evaluations.csv");
+    if report.interrupted {
+        eprintln!(
+            "interrupted after {} evaluations (logged in {}); run the same command again to resume",
+            report.evaluations.len(),
+            log.display()
+        );
+        return Ok(ExitCode::from(130));
+    }
+    eprintln!(
+        "{} evaluations ({} kept from before) in {}",
+        report.evaluations.len(),
+        report.kept,
+        log.display()
+    );
+    let results = tune.write_results(&report, jobs, &interrupt)?;
+    for w in &results.warnings {
+        eprintln!("warning: {w}");
+    }
+    for f in &results.written {
+        eprintln!("wrote {}", f.display());
+    }
+    match &results.best {
+        Some(best) => {
+            let defaults = &report.evaluations[0];
+            println!(
+                "best: evaluation {} with score {:.4} (defaults {:.4}):",
+                best.index, best.score, defaults.score
+            );
+            for ((p, v), d) in tune
+                .spec
+                .parameters
+                .iter()
+                .zip(&best.values)
+                .zip(&tune.defaults)
+            {
+                println!("  {} = {} (default {})", p.key, p.format(*v), p.format(*d));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        None => {
+            eprintln!(
+                "error: no candidate was feasible (see the status column of {})",
+                log.display()
+            );
+            Ok(ExitCode::FAILURE)
+        }
+    }
 }
 
 /// `run` and `compare`: one scene with its outputs; `compare` turns the analytic models on.

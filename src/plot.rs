@@ -38,6 +38,8 @@ pub struct Series {
     pub label: String,
     /// Its points, in order of x.
     pub points: Vec<(f64, f64)>,
+    /// Draw the points only, not the line through them (a scatter).
+    pub dots_only: bool,
 }
 
 /// The index of column `name` in `header`: an exact match, or the header's name before its
@@ -127,7 +129,11 @@ pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<(
         .into_iter()
         .map(|(label, mut points)| {
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series { label, points }
+            Series {
+                label,
+                points,
+                dots_only: false,
+            }
         })
         .collect();
     let y_label = if spec.abs_y {
@@ -275,6 +281,19 @@ fn draw_plot<DB: DrawingBackend>(
                 .map_err(draw)?;
             for (k, s) in series.iter().enumerate() {
                 let color = palette[k % palette.len()];
+                let dots = chart
+                    .draw_series(
+                        s.points
+                            .iter()
+                            .map(|p| Circle::new(*p, px(3.0), color.filled())),
+                    )
+                    .map_err(draw)?;
+                if s.dots_only {
+                    dots.label(s.label.clone()).legend(move |(x, y)| {
+                        Circle::new((x + px(10.0) as i32, y), px(4.0), color.filled())
+                    });
+                    continue;
+                }
                 chart
                     .draw_series(LineSeries::new(
                         s.points.clone(),
@@ -288,13 +307,6 @@ fn draw_plot<DB: DrawingBackend>(
                             color.stroke_width(px(2.0)),
                         )
                     });
-                chart
-                    .draw_series(
-                        s.points
-                            .iter()
-                            .map(|p| Circle::new(*p, px(3.0), color.filled())),
-                    )
-                    .map_err(draw)?;
             }
             for (label, x, y) in points {
                 chart
@@ -342,6 +354,121 @@ fn draw_plot<DB: DrawingBackend>(
         ),
         (false, false) => finish!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(draw)?),
     }
+    root.present().map_err(draw)?;
+    Ok(())
+}
+
+/// A dot plot of one figure per category (the categories down the left, the figure along the
+/// bottom), one colour per series; each series' `points` are (category number from 1, value).
+/// SVG, or PNG if `out` ends in `.png`.
+pub fn category_plot(
+    out: &Path,
+    title: &str,
+    categories: &[String],
+    value_label: &str,
+    series: &[Series],
+) -> anyhow::Result<()> {
+    let png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    register_font();
+    let height = 140 + 40 * categories.len() as u32;
+    let bytes = if png {
+        let (w, h) = (1600u32, 2 * height);
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+            draw_categories(root, 2.0, out, title, categories, value_label, series)?;
+        }
+        let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
+        let mut encoded = std::io::Cursor::new(Vec::new());
+        image
+            .write_to(&mut encoded, image::ImageOutputFormat::Png)
+            .with_context(|| format!("cannot encode {}", out.display()))?;
+        encoded.into_inner()
+    } else {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (800, height)).into_drawing_area();
+            draw_categories(root, 1.0, out, title, categories, value_label, series)?;
+        }
+        svg.into_bytes()
+    };
+    crate::output::write_atomically(out, bytes)?;
+    Ok(())
+}
+
+fn draw_categories<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    scale: f64,
+    out: &Path,
+    title: &str,
+    categories: &[String],
+    value_label: &str,
+    series: &[Series],
+) -> anyhow::Result<()> {
+    let values: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .collect();
+    anyhow::ensure!(!values.is_empty(), "nothing to plot for {}", out.display());
+    let top = values.iter().fold(f64::NEG_INFINITY, |a, v| a.max(*v));
+    let low = values.iter().fold(f64::INFINITY, |a, v| a.min(*v)).min(0.0);
+    let x1 = top + (top - low).max(1e-12) * 0.08;
+    let n = categories.len();
+    let px = |v: f64| (v * scale).round() as u32;
+    let font = |size: f64| ("sans-serif", size * scale);
+    let draw = |e: DrawingAreaErrorKind<DB::ErrorType>| {
+        anyhow::anyhow!("cannot draw {}: {e:?}", out.display())
+    };
+    root.fill(&WHITE).map_err(draw)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, font(17.0))
+        .margin(px(15.0))
+        .x_label_area_size(px(50.0))
+        .y_label_area_size(px(300.0))
+        .build_cartesian_2d(low..x1, 0.5..(n as f64 + 0.5))
+        .map_err(draw)?;
+    // Category k (from 1) is drawn at height n + 1 − k, so the first is on top.
+    let name = |y: &f64| {
+        let k = n as f64 + 1.0 - y;
+        if (k - k.round()).abs() < 1e-6 && k >= 1.0 && k <= n as f64 {
+            categories[k.round() as usize - 1].clone()
+        } else {
+            String::new()
+        }
+    };
+    chart
+        .configure_mesh()
+        .x_desc(value_label)
+        .axis_desc_style(font(15.0))
+        .label_style(font(12.0))
+        .y_labels(n + 1)
+        .y_label_formatter(&name)
+        .bold_line_style(BLACK.mix(0.15))
+        .light_line_style(BLACK.mix(0.04))
+        .draw()
+        .map_err(draw)?;
+    let palette = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
+    for (k, s) in series.iter().enumerate() {
+        let color = palette[k % palette.len()];
+        let offset = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 0.15;
+        chart
+            .draw_series(s.points.iter().map(|&(c, v)| {
+                Circle::new((v, n as f64 + 1.0 - c + offset), px(5.0), color.filled())
+            }))
+            .map_err(draw)?
+            .label(s.label.clone())
+            .legend(move |(x, y)| Circle::new((x + px(10.0) as i32, y), px(5.0), color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .label_font(font(13.0))
+        .border_style(BLACK)
+        .draw()
+        .map_err(draw)?;
     root.present().map_err(draw)?;
     Ok(())
 }

@@ -8,7 +8,7 @@
 //! shards: `--shard I/N` runs every N-th run, and [`merge`] joins the shards' folders into
 //! the table an unsharded sweep gives.
 
-mod spec;
+pub(crate) mod spec;
 mod table;
 
 use std::path::{Path, PathBuf};
@@ -22,7 +22,7 @@ use crate::output::write_atomically;
 use crate::runner::{OutputPaths, RunOptions, load_robot, run_scene};
 use crate::scene::Scene;
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
-pub use table::{markdown_table, result_of, write_table};
+pub use table::{markdown_table, result_of, significant, write_table};
 
 /// Most runs a sweep may plan.
 pub const MAX_RUNS: usize = 100_000;

@@ -408,7 +408,7 @@ struct RangeSpec {
 }
 
 /// The leaves of a TOML tree as dotted keys, in file order.
-fn flatten(
+pub(crate) fn flatten(
     prefix: &str,
     value: &toml::Value,
     out: &mut Vec<(String, toml::Value)>,

@@ -170,7 +170,7 @@ pub fn markdown_table(
 }
 
 /// `v` to `digits` significant digits, without exponent for ordinary magnitudes.
-fn significant(v: f64, digits: i32) -> String {
+pub fn significant(v: f64, digits: i32) -> String {
     if !v.is_finite() {
         return "–".into();
     }

@@ -1,0 +1,501 @@
+//! What a tune writes in its folder: the log of every evaluation (`evaluations.csv`, read
+//! back to resume), the result as a scene snippet (`best.toml`), the Pareto front
+//! (`pareto.csv`), the validation against the defaults (`validation.csv`, `validation.md`) and
+//! the plots (PNG and SVG).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::{Evaluation, TuneSpec};
+use crate::output::write_atomically;
+use crate::plot::{Series, line_plot};
+use crate::summary::Summary;
+
+/// The header of `evaluations.csv`.
+fn header(spec: &TuneSpec) -> Vec<String> {
+    let units = crate::metrics::Metrics::new(0.001).columns();
+    let mut h = vec!["evaluation".to_string(), "generation".to_string()];
+    h.extend(spec.parameters.iter().map(|p| p.key.clone()));
+    for o in &spec.objectives {
+        let unit = super::spec::unit_of(&units, &o.metric);
+        h.push(format!("{} [{unit}]", o.name()));
+    }
+    h.extend(["score", "violation", "feasible", "status"].map(String::from));
+    h
+}
+
+/// A number as the log writes it: the shortest decimal that reads back as the same f64.
+fn number(v: f64) -> String {
+    format!("{v:?}")
+}
+
+/// The evaluation log, appended a generation at a time.
+pub struct Log {
+    writer: csv::Writer<std::fs::File>,
+    next: usize,
+    path: PathBuf,
+}
+
+impl Log {
+    /// Starts `path` afresh with the `kept` evaluations of an earlier run.
+    pub fn create(spec: &TuneSpec, path: &Path, kept: &[Evaluation]) -> anyhow::Result<Log> {
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        let mut log = Log {
+            writer: csv::Writer::from_writer(file),
+            next: 0,
+            path: path.to_path_buf(),
+        };
+        log.writer
+            .write_record(header(spec))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        for e in kept {
+            log.append(e)?;
+        }
+        log.next = kept.len();
+        log.flush()?;
+        Ok(log)
+    }
+
+    /// The index the next new evaluation gets.
+    pub fn next_index(&mut self) -> usize {
+        let i = self.next;
+        self.next += 1;
+        i
+    }
+
+    /// Adds a row.
+    pub fn append(&mut self, e: &Evaluation) -> anyhow::Result<()> {
+        let mut row = vec![e.index.to_string(), e.generation.to_string()];
+        row.extend(e.values.iter().map(|v| number(*v)));
+        row.extend(e.objectives.iter().map(|v| number(*v)));
+        row.push(number(e.score));
+        row.push(number(e.violation));
+        row.push(e.feasible().to_string());
+        row.push(e.status.clone());
+        self.writer
+            .write_record(&row)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Writes what was appended through to the file.
+    pub fn flush(&mut self) -> anyhow::Result<()> {
+        self.writer
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))?;
+        Ok(())
+    }
+
+    /// Flushes and closes.
+    pub fn finish(mut self) -> anyhow::Result<()> {
+        self.flush()
+    }
+}
+
+/// The evaluations of a log written by `spec`'s tune, in order (a last row cut short by a
+/// kill is dropped).
+pub fn read_log(spec: &TuneSpec, path: &Path) -> anyhow::Result<Vec<Evaluation>> {
+    let mut reader = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let expected = header(spec);
+    let found: Vec<String> = reader.headers()?.iter().map(String::from).collect();
+    anyhow::ensure!(
+        found == expected,
+        "{}: its columns are not this tune's (expected {})",
+        path.display(),
+        expected.join(",")
+    );
+    let (n, k) = (spec.parameters.len(), spec.objectives.len());
+    let mut out = Vec::new();
+    for record in reader.records() {
+        let Ok(record) = record else { break };
+        if record.len() != expected.len() {
+            break;
+        }
+        let f = |i: usize| record.get(i).and_then(|v| v.parse::<f64>().ok());
+        let parsed = (|| {
+            Some(Evaluation {
+                index: record.get(0)?.parse().ok()?,
+                generation: record.get(1)?.parse().ok()?,
+                values: (0..n).map(|i| f(2 + i)).collect::<Option<_>>()?,
+                objectives: (0..k).map(|i| f(2 + n + i)).collect::<Option<_>>()?,
+                score: f(2 + n + k)?,
+                violation: f(3 + n + k)?,
+                status: record.get(5 + n + k)?.to_string(),
+            })
+        })();
+        match parsed {
+            Some(e) if e.index == out.len() => out.push(e),
+            _ => break,
+        }
+    }
+    Ok(out)
+}
+
+/// The feasible evaluations that no other feasible one dominates (no worse in every
+/// objective and better in one), in log order.
+pub fn pareto_front(evaluations: &[Evaluation]) -> Vec<&Evaluation> {
+    let feasible: Vec<&Evaluation> = evaluations
+        .iter()
+        .filter(|e| e.feasible() && e.objectives.iter().all(|v| v.is_finite()))
+        .collect();
+    let dominates = |a: &Evaluation, b: &Evaluation| {
+        a.objectives.iter().zip(&b.objectives).all(|(x, y)| x <= y)
+            && a.objectives.iter().zip(&b.objectives).any(|(x, y)| x < y)
+    };
+    feasible
+        .iter()
+        .filter(|e| !feasible.iter().any(|o| dominates(o, e)))
+        .copied()
+        .collect()
+}
+
+/// The result: the feasible evaluation of lowest score (the first of equals); on a Pareto
+/// front it is the member the weights prefer.
+pub fn best(evaluations: &[Evaluation]) -> Option<&Evaluation> {
+    evaluations
+        .iter()
+        .filter(|e| e.feasible() && e.score.is_finite())
+        .min_by(|a, b| a.score.total_cmp(&b.score).then(a.index.cmp(&b.index)))
+}
+
+/// `values` as a scene snippet: the dotted keys grouped into their tables.
+pub fn scene_snippet(spec: &TuneSpec, values: &[f64], comment: &str) -> String {
+    let mut out = String::new();
+    for line in comment.lines() {
+        out.push_str(&format!("# {line}\n"));
+    }
+    let mut tables: Vec<(String, Vec<(String, String)>)> = Vec::new();
+    for (p, v) in spec.parameters.iter().zip(values) {
+        let (table, key) = p.key.rsplit_once('.').unwrap_or(("", &p.key));
+        let entry = (key.to_string(), p.format(*v));
+        match tables.iter_mut().find(|(t, _)| t == table) {
+            Some((_, keys)) => keys.push(entry),
+            None => tables.push((table.to_string(), vec![entry])),
+        }
+    }
+    for (table, keys) in tables {
+        if !table.is_empty() {
+            out.push_str(&format!("\n[{table}]\n"));
+        }
+        for (k, v) in keys {
+            out.push_str(&format!("{k} = {v}\n"));
+        }
+    }
+    out
+}
+
+/// One row of the validation: a case with the defaults and with the tuned parameters.
+#[derive(Debug, Clone)]
+pub struct ValidationRow {
+    /// The case's label.
+    pub case: String,
+    /// Not one the tune scored.
+    pub held_out: bool,
+    /// With the defaults.
+    pub default: Summary,
+    /// With the tuned parameters.
+    pub tuned: Summary,
+}
+
+/// The metrics the validation shows: the objectives' and the three the issue names.
+fn validation_metrics(spec: &TuneSpec) -> Vec<String> {
+    let mut m: Vec<String> = Vec::new();
+    for name in spec.objectives.iter().map(|o| o.metric.as_str()).chain([
+        "rmse_after_transient",
+        "torque_variation",
+        "slip_time",
+    ]) {
+        if !m.iter().any(|x| x == name) {
+            m.push(name.to_string());
+        }
+    }
+    m
+}
+
+fn metric(summary: &Summary, name: &str) -> f64 {
+    super::metric_of(&summary.metrics.columns(), name).unwrap_or(f64::NAN)
+}
+
+/// Writes `validation.csv` and `validation.md`.
+pub fn write_validation(
+    spec: &TuneSpec,
+    rows: &[ValidationRow],
+    dir: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let units = crate::metrics::Metrics::new(0.001).columns();
+    let metrics = validation_metrics(spec);
+    let mut csv_text = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["case".to_string(), "held_out".into(), "gains".into()];
+    header.push("status".into());
+    for m in &metrics {
+        header.push(format!("{m} [{}]", super::spec::unit_of(&units, m)));
+    }
+    csv_text.write_record(&header)?;
+    let mut md = String::new();
+    md.push_str("| case | gains | status |");
+    for m in &metrics {
+        md.push_str(&format!(" {m} [{}] |", super::spec::unit_of(&units, m)));
+    }
+    md.push_str("\n|---|---|---|");
+    md.push_str(&"---:|".repeat(metrics.len()));
+    md.push('\n');
+    for r in rows {
+        for (gains, s) in [("default", &r.default), ("tuned", &r.tuned)] {
+            let mut row = vec![
+                r.case.clone(),
+                r.held_out.to_string(),
+                gains.to_string(),
+                s.status.name().to_string(),
+            ];
+            row.extend(metrics.iter().map(|m| number(metric(s, m))));
+            csv_text.write_record(&row)?;
+            let label = if r.held_out {
+                format!("{} (held out)", r.case)
+            } else {
+                r.case.clone()
+            };
+            md.push_str(&format!("| {label} | {gains} | {} |", s.status.name()));
+            for m in &metrics {
+                md.push_str(&format!(
+                    " {} |",
+                    crate::experiment::significant(metric(s, m), 4)
+                ));
+            }
+            md.push('\n');
+        }
+    }
+    let csv_bytes = csv_text.into_inner().context("validation table")?;
+    Ok(vec![
+        write_atomically(&dir.join("validation.csv"), csv_bytes)?,
+        write_atomically(&dir.join("validation.md"), md)?,
+    ])
+}
+
+/// Writes `pareto.csv`: the front's rows of the log.
+pub fn write_front(
+    spec: &TuneSpec,
+    evaluations: &[Evaluation],
+    dir: &Path,
+) -> anyhow::Result<PathBuf> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(header(spec))?;
+    for e in pareto_front(evaluations) {
+        let mut row = vec![e.index.to_string(), e.generation.to_string()];
+        row.extend(e.values.iter().map(|v| number(*v)));
+        row.extend(e.objectives.iter().map(|v| number(*v)));
+        row.extend([
+            number(e.score),
+            number(e.violation),
+            e.feasible().to_string(),
+            e.status.clone(),
+        ]);
+        w.write_record(&row)?;
+    }
+    write_atomically(
+        &dir.join("pareto.csv"),
+        w.into_inner().context("pareto table")?,
+    )
+}
+
+/// Draws the plots (PNG and SVG): the best so far against evaluations, the Pareto front of
+/// the first two objectives, and the validation's first objective metric, tuned against
+/// default. Returns the files written and the warnings for the ones that could not be drawn.
+pub fn write_plots(
+    spec: &TuneSpec,
+    evaluations: &[Evaluation],
+    validation: &[ValidationRow],
+    dir: &Path,
+) -> (Vec<PathBuf>, Vec<String>) {
+    let units = crate::metrics::Metrics::new(0.001).columns();
+    let mut written = Vec::new();
+    let mut warnings = Vec::new();
+    let mut draw = |stem: &str, f: &dyn Fn(&Path) -> anyhow::Result<()>| {
+        for ext in ["png", "svg"] {
+            let out = dir.join(format!("{stem}.{ext}"));
+            match f(&out) {
+                Ok(()) => written.push(out),
+                Err(e) => warnings.push(format!("plot {}: {e:#}", out.display())),
+            }
+        }
+    };
+    // Best feasible score so far, and each objective's best so far, relative to the defaults.
+    let defaults = evaluations.first();
+    let mut lines = vec![Series {
+        label: "weighted score".into(),
+        points: Vec::new(),
+        dots_only: false,
+    }];
+    for o in &spec.objectives {
+        lines.push(Series {
+            label: o.name(),
+            points: Vec::new(),
+            dots_only: false,
+        });
+    }
+    let mut best = vec![f64::INFINITY; spec.objectives.len() + 1];
+    for e in evaluations.iter().filter(|e| e.feasible()) {
+        best[0] = best[0].min(e.score);
+        for (j, v) in e.objectives.iter().enumerate() {
+            best[j + 1] = best[j + 1].min(*v);
+        }
+        for (j, line) in lines.iter_mut().enumerate() {
+            let scale = if j == 0 {
+                defaults.map_or(1.0, |d| d.score)
+            } else {
+                defaults.map_or(1.0, |d| d.objectives[j - 1])
+            };
+            let v = best[j] / scale;
+            if v.is_finite() {
+                line.points.push((e.index as f64, v));
+            }
+        }
+    }
+    for l in &mut lines {
+        l.points.retain(|p| p.1 > 0.0);
+    }
+    lines.retain(|l| !l.points.is_empty());
+    draw("convergence", &|out| {
+        line_plot(
+            out,
+            &format!(
+                "{}: best feasible so far, relative to the default gains",
+                spec.name
+            ),
+            "evaluation",
+            "best so far / default [1]",
+            (false, true),
+            &lines,
+            &[],
+        )
+    });
+    if spec.objectives.len() >= 2 {
+        let (a, b) = (&spec.objectives[0], &spec.objectives[1]);
+        let label = |o: &super::Objective| {
+            format!("{} [{}]", o.name(), super::spec::unit_of(&units, &o.metric))
+        };
+        let all = Series {
+            label: "feasible candidates".into(),
+            points: evaluations
+                .iter()
+                .filter(|e| e.feasible())
+                .map(|e| (e.objectives[0], e.objectives[1]))
+                .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
+                .collect(),
+            dots_only: true,
+        };
+        let mut front: Vec<(f64, f64)> = pareto_front_of_two(evaluations);
+        front.retain(|p| p.0 > 0.0 && p.1 > 0.0);
+        front.sort_by(|p, q| p.0.total_cmp(&q.0));
+        let front = Series {
+            label: format!("Pareto front of {} and {}", a.name(), b.name()),
+            points: front,
+            dots_only: false,
+        };
+        let mut marks = Vec::new();
+        if let Some(d) = defaults {
+            marks.push(("default".to_string(), d.objectives[0], d.objectives[1]));
+        }
+        if let Some(t) = self::best(evaluations) {
+            marks.push(("tuned".to_string(), t.objectives[0], t.objectives[1]));
+        }
+        draw("pareto", &|out| {
+            line_plot(
+                out,
+                &format!("{}: {} against {}", spec.name, b.name(), a.name()),
+                &label(a),
+                &label(b),
+                (true, true),
+                &[all.clone(), front.clone()],
+                &marks,
+            )
+        });
+    }
+    for m in validation_metrics(spec)
+        .iter()
+        .filter(|_| !validation.is_empty())
+    {
+        let series = |tuned: bool| Series {
+            label: if tuned { "tuned" } else { "default" }.into(),
+            points: validation
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let s = if tuned { &r.tuned } else { &r.default };
+                    ((i + 1) as f64, metric(s, m))
+                })
+                .filter(|p| p.1.is_finite())
+                .collect(),
+            dots_only: true,
+        };
+        let cases: Vec<String> = validation
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                format!(
+                    "{} {}{}",
+                    i + 1,
+                    r.case,
+                    if r.held_out { " (held out)" } else { "" }
+                )
+            })
+            .collect();
+        draw(&format!("validation_{m}"), &|out| {
+            crate::plot::category_plot(
+                out,
+                &format!("{}: {m}, default and tuned gains, per case", spec.name),
+                &cases,
+                &format!("{m} [{}]", super::spec::unit_of(&units, m)),
+                &[series(false), series(true)],
+            )
+        });
+    }
+    (written, warnings)
+}
+
+/// The Pareto front of the first two objectives alone.
+fn pareto_front_of_two(evaluations: &[Evaluation]) -> Vec<(f64, f64)> {
+    let pts: Vec<(f64, f64)> = evaluations
+        .iter()
+        .filter(|e| e.feasible())
+        .map(|e| (e.objectives[0], e.objectives[1]))
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    pts.iter()
+        .filter(|p| {
+            !pts.iter()
+                .any(|q| q.0 <= p.0 && q.1 <= p.1 && (q.0 < p.0 || q.1 < p.1))
+        })
+        .copied()
+        .collect()
+}
+
+/// Writes `best.toml`.
+pub fn write_best(
+    spec: &TuneSpec,
+    best: &Evaluation,
+    defaults: &Evaluation,
+    dir: &Path,
+) -> anyhow::Result<PathBuf> {
+    let mut comment = format!(
+        "twmr tune {}: evaluation {} of {}, score {:.4} (the defaults: {:.4})",
+        spec.name, best.index, spec.optimizer.evaluations, best.score, defaults.score
+    );
+    for (i, o) in spec.objectives.iter().enumerate() {
+        comment.push_str(&format!(
+            "\n{} = {:.6} (defaults {:.6})",
+            o.name(),
+            best.objectives[i],
+            defaults.objectives[i]
+        ));
+    }
+    comment.push_str("\npaste into a scene, or give each line as --set KEY=VALUE");
+    let snippet = scene_snippet(spec, &best.values, &comment);
+    let mut file = Vec::new();
+    file.write_all(snippet.as_bytes())?;
+    write_atomically(&dir.join("best.toml"), file)
+}

@@ -1,0 +1,227 @@
+//! `twmr tune`: candidates scored in contact physics, an optimizer from its crate, and a log
+//! that makes the result the same at any `--jobs` and after an interruption.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use twmr_sim::tune::{Evaluation, Tune, TuneSpec};
+
+/// An empty directory of this test process, named `name`.
+fn fresh_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("twmr-tune-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A tune of the circle on its path, started 1 m outside it, for 6 s, with `set` (more
+/// overrides of the case): `body` gives its parameters, objectives, constraints and optimizer.
+fn tune_file(dir: &Path, name: &str, set: &str, body: &str) -> PathBuf {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/circle_on_path.toml");
+    let text = format!(
+        "name = \"{name}\"\n[set]\nduration = 6.0\ninitial.x = 11.0\n{set}\n{body}\n[[case]]\nscene = \"{}\"\n",
+        scene.display()
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs a tune to its end through the library, as `twmr tune` does.
+fn tune(path: &Path, out: &Path, jobs: usize) -> (Tune, Vec<Evaluation>, Option<Evaluation>) {
+    let spec = TuneSpec::load(path, &[]).unwrap();
+    let tune = Tune::plan(spec, out).unwrap();
+    let never = AtomicBool::new(false);
+    let report = tune.run(jobs, false, &never, |_, _| {}).unwrap();
+    assert!(!report.interrupted);
+    let results = tune.write_results(&report, jobs, &never).unwrap();
+    (tune, report.evaluations, results.best)
+}
+
+const ONE_GAIN: &str = r#"
+[parameters]
+controller.k2 = { min = 0.1, max = 10.0, log = true }
+[[objective]]
+metric = "rmse_position"
+[optimizer]
+method = "cmaes"
+evaluations = 16
+seed = 1
+"#;
+
+#[test]
+fn a_one_gain_tune_improves_on_the_default_and_stays_within_bounds() {
+    let dir = fresh_dir("one-gain");
+    let (tune, evaluations, best) = tune(&tune_file(&dir, "one", "", ONE_GAIN), &dir, 2);
+    assert_eq!(evaluations.len(), 16, "the budget is spent exactly");
+    let defaults = &evaluations[0];
+    assert_eq!(
+        defaults.values,
+        vec![1.0],
+        "evaluation 0 is the scene's gain"
+    );
+    let best = best.expect("a feasible best");
+    assert!(
+        best.objectives[0] < 0.9 * defaults.objectives[0],
+        "tuned RMSE {} m against the default's {} m",
+        best.objectives[0],
+        defaults.objectives[0]
+    );
+    for e in &evaluations {
+        assert!((0.1..=10.0).contains(&e.values[0]), "k2 = {}", e.values[0]);
+    }
+    // The result is what the log says, and what a plain run with it gives.
+    let snippet = std::fs::read_to_string(tune.dir.join("best.toml")).unwrap();
+    assert!(
+        snippet.contains(&format!("k2 = {:?}", best.values[0])),
+        "{snippet}"
+    );
+    let validation = std::fs::read_to_string(tune.dir.join("validation.csv")).unwrap();
+    let tuned_row = validation
+        .lines()
+        .find(|l| l.contains(",tuned,"))
+        .unwrap()
+        .to_string();
+    let rmse: f64 = tuned_row.split(',').nth(4).unwrap().parse().unwrap();
+    assert_eq!(rmse, best.objectives[0], "{tuned_row}");
+    for f in ["evaluations.csv", "convergence.png", "convergence.svg"] {
+        assert!(tune.dir.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn infeasible_candidates_are_logged_as_such_and_never_chosen() {
+    // On μ = 0.1 a faster robot tracks better but slips longer: above about 1.1 m/s it slips
+    // more than the 0.5 s allowed, the default 1.5 m/s included.
+    let body = r#"
+[parameters]
+controller.v_max = { min = 0.3, max = 1.5 }
+[[objective]]
+metric = "rmse_position"
+[constraints]
+max_slip_time = 0.5
+[optimizer]
+method = "cmaes"
+evaluations = 20
+seed = 3
+"#;
+    let dir = fresh_dir("infeasible");
+    let path = tune_file(&dir, "slip", "ground.mu = 0.1", body);
+    let (tune, evaluations, best) = tune(&path, &dir, 2);
+    let infeasible: Vec<&Evaluation> = evaluations.iter().filter(|e| !e.feasible()).collect();
+    assert!(!evaluations[0].feasible(), "the default slips too long");
+    let best = best.expect("a feasible candidate");
+    assert!(best.feasible() && best.status == "ok");
+    assert!(
+        infeasible
+            .iter()
+            .any(|e| e.objectives[0] < best.objectives[0]),
+        "some infeasible candidate tracks better than the result, so the constraint decided"
+    );
+    let log = std::fs::read_to_string(tune.dir.join("evaluations.csv")).unwrap();
+    for e in &infeasible {
+        let row = log
+            .lines()
+            .find(|l| l.starts_with(&format!("{},", e.index)))
+            .unwrap();
+        assert!(row.contains(",false,slips "), "{row}");
+    }
+}
+
+/// A two-gain NSGA-II tune with two objectives.
+const TWO_OBJECTIVES: &str = r#"
+[parameters]
+controller.k1 = { min = 0.2, max = 5.0, log = true }
+controller.k2 = { min = 0.2, max = 5.0, log = true }
+[[objective]]
+metric = "rmse_position"
+[[objective]]
+metric = "torque_variation"
+[optimizer]
+method = "nsga2"
+evaluations = 17
+population = 4
+seed = 7
+"#;
+
+fn twmr(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(args)
+        .output()
+        .expect("twmr runs")
+}
+
+#[test]
+fn the_same_seed_gives_the_same_tune_with_one_job_or_two() {
+    let dir = fresh_dir("jobs");
+    let path = tune_file(&dir, "two", "", TWO_OBJECTIVES);
+    let mut outputs = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.join(format!("jobs{jobs}"));
+        let run = twmr(&[
+            "tune",
+            path.to_str().unwrap(),
+            "--jobs",
+            jobs,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let folder = out.join("two.tune");
+        let read = |f: &str| std::fs::read_to_string(folder.join(f)).unwrap();
+        outputs.push((
+            read("evaluations.csv"),
+            read("best.toml"),
+            read("pareto.csv"),
+        ));
+        assert!(folder.join("pareto.png").is_file());
+    }
+    assert_eq!(outputs[0].0.lines().count(), 18, "header + 17 evaluations");
+    assert_eq!(outputs[0], outputs[1]);
+}
+
+#[test]
+fn an_interrupted_tune_resumed_ends_as_an_uninterrupted_one() {
+    let dir = fresh_dir("resume");
+    let path = tune_file(&dir, "two", "", TWO_OBJECTIVES);
+    let whole = dir.join("whole");
+    let (_, uninterrupted, best) = tune(&path, &whole, 2);
+
+    let parts = dir.join("parts");
+    let tune_in_parts = Tune::plan(TuneSpec::load(&path, &[]).unwrap(), &parts).unwrap();
+    let interrupt = AtomicBool::new(false);
+    let first = tune_in_parts
+        .run(2, false, &interrupt, |n, _| {
+            if n >= 6 {
+                interrupt.store(true, Ordering::Relaxed);
+            }
+        })
+        .unwrap();
+    assert!(first.interrupted);
+    assert!(
+        (6..uninterrupted.len()).contains(&first.evaluations.len()),
+        "{} evaluations before the interruption",
+        first.evaluations.len()
+    );
+    let (_, resumed, resumed_best) = tune(&path, &parts, 2);
+    assert_eq!(resumed, uninterrupted);
+    assert_eq!(resumed_best, best);
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join("two.tune").join(f)).unwrap();
+    assert_eq!(
+        read(&parts, "evaluations.csv"),
+        read(&whole, "evaluations.csv")
+    );
+    assert_eq!(read(&parts, "best.toml"), read(&whole, "best.toml"));
+
+    // Run again: everything is kept, nothing is run.
+    let again = Tune::plan(TuneSpec::load(&path, &[]).unwrap(), &parts).unwrap();
+    let never = AtomicBool::new(false);
+    let report = again.run(2, false, &never, |_, _| {}).unwrap();
+    assert_eq!(report.kept, uninterrupted.len());
+    assert_eq!(report.evaluations, uninterrupted);
+}
