@@ -71,6 +71,23 @@ fn a_one_gain_tune_improves_on_the_default_and_stays_within_bounds() {
     for e in &evaluations {
         assert!((0.1..=10.0).contains(&e.values[0]), "k2 = {}", e.values[0]);
     }
+    // CMA-ES learns: its last generation tracks better on average than its first (a random
+    // search about the defaults would find a better gain too, but would not close in).
+    let mean_of = |g: usize| {
+        let v: Vec<f64> = evaluations
+            .iter()
+            .filter(|e| e.generation == g)
+            .map(|e| e.objectives[0])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let last = evaluations.last().unwrap().generation;
+    assert!(
+        mean_of(last) < 0.9 * mean_of(1),
+        "generation 1: {} m, generation {last}: {} m",
+        mean_of(1),
+        mean_of(last)
+    );
     // The result is what the log says, and what a plain run with it gives.
     let snippet = std::fs::read_to_string(tune.dir.join("best.toml")).unwrap();
     assert!(
