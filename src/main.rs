@@ -569,6 +569,12 @@ fn tune_command(
     for f in &results.written {
         eprintln!("wrote {}", f.display());
     }
+    if interrupt.load(std::sync::atomic::Ordering::Relaxed) {
+        eprintln!(
+            "interrupted during the validation runs (their rows say interrupted); the tune's log is complete, and running it again redoes only the validation"
+        );
+        return Ok(ExitCode::from(130));
+    }
     match &results.best {
         Some(best) => {
             let defaults = &report.evaluations[0];

@@ -351,6 +351,7 @@ impl Tune {
             committed: Mutex::new(Committed {
                 log,
                 evaluations: Vec::new(),
+                indices: Default::default(),
                 best: f64::INFINITY,
             }),
             done: AtomicUsize::new(0),
@@ -499,6 +500,8 @@ pub struct Evaluator<'a> {
 struct Committed {
     log: outputs::Log,
     evaluations: Vec<Evaluation>,
+    /// The indices in `evaluations`.
+    indices: std::collections::HashSet<usize>,
     best: f64,
 }
 
@@ -600,9 +603,10 @@ impl Evaluator<'_> {
                 e.index = committed.log.next_index();
                 e.generation = generation;
                 committed.log.append(e)?;
-            } else if committed.evaluations.iter().any(|c| c.index == e.index) {
+            } else if committed.indices.contains(&e.index) {
                 continue;
             }
+            committed.indices.insert(e.index);
             if e.feasible() {
                 committed.best = committed.best.min(e.score);
             }
