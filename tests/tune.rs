@@ -242,3 +242,59 @@ fn an_interrupted_tune_resumed_ends_as_an_uninterrupted_one() {
     assert_eq!(report.kept, uninterrupted.len());
     assert_eq!(report.evaluations, uninterrupted);
 }
+
+/// The tuner's figures are `twmr run`'s: `score_scene` gives the summary `run_scene` writes,
+/// and the torque variation is the sum of the applied torque's steps, Σ|τ_k − τ_(k−1)|, as
+/// the CSV recorded at every physics step shows it.
+#[test]
+fn candidates_are_scored_as_twmr_run_scores_them() {
+    use twmr_sim::runner::{RunOptions, load_robot, run_scene, score_scene};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/circle_on_path.toml");
+    let scene = twmr_sim::scene::Scene::load(
+        &path,
+        &[
+            "duration=3".into(),
+            "initial.x=11".into(),
+            "ground.mu=0.1".into(),
+            "record.rate=1000".into(),
+        ],
+    )
+    .unwrap();
+    let model = load_robot(&scene).unwrap();
+    let never = AtomicBool::new(false);
+    let dir = fresh_dir("score");
+    let options = RunOptions {
+        out_dir: dir.clone(),
+        rrd: false,
+        ..RunOptions::default()
+    };
+    let run = run_scene(&scene, &model, &options, &never, |_| {}).unwrap();
+    let scored = score_scene(&scene, &model, &never);
+    assert_eq!(
+        serde_json::to_string(&scored).unwrap(),
+        serde_json::to_string(&run.summary).unwrap()
+    );
+    let mut csv = csv::Reader::from_path(run.csv_path.unwrap()).unwrap();
+    let header = csv.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
+    let (right, left) = (
+        column("torque_applied_right"),
+        column("torque_applied_left"),
+    );
+    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    assert!(
+        rows.len() >= 3000,
+        "every physics step recorded: {} rows",
+        rows.len()
+    );
+    for (i, side) in [(right, 0), (left, 1)] {
+        let tau: Vec<f64> = rows.iter().map(|r| r[i].parse().unwrap()).collect();
+        let variation: f64 = tau.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+        let metric = run.summary.metrics.torque_variation[side];
+        assert!(variation > 1.0, "the torque moves: {variation} N·m");
+        assert!(
+            (metric - variation).abs() < 1e-9 * variation,
+            "metric {metric} N·m, from the CSV {variation} N·m"
+        );
+    }
+}
