@@ -46,7 +46,7 @@ controller.k2 = { min = 0.1, max = 10.0, log = true }
 metric = "rmse_position"
 [optimizer]
 method = "cmaes"
-evaluations = 16
+evaluations = 17
 seed = 1
 "#;
 
@@ -54,7 +54,7 @@ seed = 1
 fn a_one_gain_tune_improves_on_the_default_and_stays_within_bounds() {
     let dir = fresh_dir("one-gain");
     let (tune, evaluations, best) = tune(&tune_file(&dir, "one", "", ONE_GAIN), &dir, 2);
-    assert_eq!(evaluations.len(), 16, "the budget is spent exactly");
+    assert_eq!(evaluations.len(), 17, "the defaults and 4 generations of 4");
     let defaults = &evaluations[0];
     assert_eq!(
         defaults.values,
@@ -204,8 +204,19 @@ fn the_same_seed_gives_the_same_tune_with_one_job_or_two() {
 
 #[test]
 fn an_interrupted_tune_resumed_ends_as_an_uninterrupted_one() {
-    let dir = fresh_dir("resume");
-    let path = tune_file(&dir, "two", "", TWO_OBJECTIVES);
+    interrupted_and_resumed("resume-nsga2", TWO_OBJECTIVES);
+}
+
+#[test]
+fn an_interrupted_cmaes_tune_resumed_ends_as_an_uninterrupted_one() {
+    interrupted_and_resumed("resume-cmaes", &TWO_OBJECTIVES.replace("nsga2", "cmaes"));
+}
+
+/// Interrupts the tune of `body` after its 6th evaluation, resumes it, and compares with the
+/// same tune uninterrupted.
+fn interrupted_and_resumed(name: &str, body: &str) {
+    let dir = fresh_dir(name);
+    let path = tune_file(&dir, "two", "", body);
     let whole = dir.join("whole");
     let (_, uninterrupted, best) = tune(&path, &whole, 2);
 

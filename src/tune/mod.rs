@@ -43,7 +43,7 @@ pub struct CaseResult {
 pub struct Evaluation {
     /// Its place in the log (0: the default parameters).
     pub index: usize,
-    /// The optimizer's generation (0: the defaults and the first population).
+    /// The optimizer's generation (0: the defaults; 1: the first population).
     pub generation: usize,
     /// The parameters' values, in the spec's order.
     pub values: Vec<f64>,
@@ -121,28 +121,37 @@ impl Tune {
         };
         let cases = prepare(&spec.cases)?;
         let holdout = prepare(&spec.holdout)?;
-        let first = Scene::from_str_with_overrides(
-            &cases[0].text,
-            &cases[0].case.scene,
-            &cases[0].case.overrides,
-        )?;
-        let first = serde_json::to_value(&first)?;
-        let mut defaults = Vec::new();
-        for p in &spec.parameters {
-            let value = p
-                .key
-                .split('.')
-                .try_fold(&first, |v, k| v.get(k))
-                .and_then(|v| v.as_f64())
-                .with_context(|| {
-                    format!(
-                        "{}: parameters.{}: not a numeric key of the scene {}",
-                        spec.cases[0].scene.display(),
+        // The defaults are the scenes' values, which every case must share: the "default"
+        // of evaluation 0 and of the validation is one set of gains.
+        let mut defaults: Vec<f64> = Vec::new();
+        for (n, c) in cases.iter().chain(&holdout).enumerate() {
+            let scene = Scene::from_str_with_overrides(&c.text, &c.case.scene, &c.case.overrides)?;
+            let scene = serde_json::to_value(&scene)?;
+            for (i, p) in spec.parameters.iter().enumerate() {
+                let value = p
+                    .key
+                    .split('.')
+                    .try_fold(&scene, |v, k| v.get(k))
+                    .and_then(|v| v.as_f64())
+                    .with_context(|| {
+                        format!(
+                            "parameters.{}: not a numeric key of the scene {}",
+                            p.key,
+                            c.case.scene.display()
+                        )
+                    })?;
+                if n == 0 {
+                    defaults.push(value);
+                } else if value.to_bits() != defaults[i].to_bits() {
+                    anyhow::bail!(
+                        "parameters.{}: the cases disagree on its default ({} in `{}`, {value} in `{}`): a tuned key needs one default, so set it in [set], not in a case",
                         p.key,
-                        cases[0].case.scene.display()
-                    )
-                })?;
-            defaults.push(value);
+                        defaults[i],
+                        cases[0].case.label,
+                        c.case.label
+                    );
+                }
+            }
         }
         let tune = Tune {
             dir: out.join(format!("{}.tune", spec.name)),
@@ -167,7 +176,11 @@ impl Tune {
                 }
             }
         }
-        let setup = serde_json::json!({ "spec": tune.spec, "scenes": scenes });
+        let setup = serde_json::json!({
+            "twmr_sim": env!("CARGO_PKG_VERSION"),
+            "spec": tune.spec,
+            "scenes": scenes,
+        });
         Ok(Tune { setup, ..tune })
     }
 
@@ -241,13 +254,22 @@ impl Tune {
 
     /// The objectives, violation and status of a candidate from its cases.
     fn combine(&self, cases: &[CaseResult]) -> Evaluated {
-        let objectives = self
+        // A run that ended early has figures of a shorter run (less slip, less torque
+        // variation): not comparable, so its objectives are not defined.
+        let comparable = |c: &CaseResult, i: usize| {
+            if c.status == "completed" {
+                c.metrics[i]
+            } else {
+                f64::NAN
+            }
+        };
+        let objectives: Vec<f64> = self
             .spec
             .objectives
             .iter()
             .enumerate()
             .map(|(i, o)| {
-                let values = cases.iter().map(|c| c.metrics[i]);
+                let values = cases.iter().map(|c| comparable(c, i));
                 match o.over {
                     Aggregate::Max => values.fold(f64::NEG_INFINITY, |a, v| {
                         if v.is_nan() || a.is_nan() {
@@ -274,6 +296,15 @@ impl Tune {
                     "slips {:.2} s > {limit} s in {}",
                     c.slip_time, prepared.case.label
                 ));
+            }
+            for (o, v) in self.spec.objectives.iter().zip(&c.metrics) {
+                if c.status == "completed" && !v.is_finite() {
+                    violation += 1.0;
+                    reasons.push(format!(
+                        "{} is not defined in {} (is the run long enough?)",
+                        o.metric, prepared.case.label
+                    ));
+                }
             }
         }
         Evaluated {
@@ -355,6 +386,7 @@ impl Tune {
                 best: f64::INFINITY,
             }),
             done: AtomicUsize::new(0),
+            failed: AtomicBool::new(false),
             scales: Mutex::new(None),
             on_evaluated: &on_evaluated,
         };
@@ -493,6 +525,8 @@ pub struct Evaluator<'a> {
     known: Mutex<HashMap<Vec<u64>, Evaluation>>,
     committed: Mutex<Committed>,
     done: AtomicUsize,
+    /// Set when the log could not be written.
+    failed: AtomicBool,
     scales: Mutex<Option<Vec<f64>>>,
     on_evaluated: &'a (dyn Fn(usize, f64) + Sync),
 }
@@ -518,6 +552,11 @@ impl Evaluation {
 impl Evaluator<'_> {
     /// The evaluation of `values` (from the log, or run now); `None` once interrupted.
     pub fn evaluate(&self, values: &[f64]) -> Option<Evaluation> {
+        // Once stopped, nothing more is scored, not even from the log: an optimizer that
+        // goes on after an interruption (moors does) must not commit anything.
+        if self.stopped() {
+            return None;
+        }
         let key = bits(values);
         if let Some(e) = self.known.lock().unwrap().get(&key) {
             return Some(e.clone());
@@ -570,6 +609,11 @@ impl Evaluator<'_> {
         self.interrupt.load(Ordering::Relaxed)
     }
 
+    /// Interrupted, or the log could not be written: no more evaluations or commits.
+    pub fn stopped(&self) -> bool {
+        self.interrupted() || self.failed.load(Ordering::Relaxed)
+    }
+
     /// The parameters' count.
     pub fn dimensions(&self) -> usize {
         self.tune.spec.parameters.len()
@@ -589,6 +633,17 @@ impl Evaluator<'_> {
     /// Logs the evaluations of `batch` not logged yet, in its order, as of `generation`;
     /// then each is counted as done.
     pub fn commit(&self, batch: &[Vec<f64>], generation: usize) -> anyhow::Result<()> {
+        if self.stopped() {
+            return Ok(());
+        }
+        let result = self.commit_unstopped(batch, generation);
+        if result.is_err() {
+            self.failed.store(true, Ordering::Relaxed);
+        }
+        result
+    }
+
+    fn commit_unstopped(&self, batch: &[Vec<f64>], generation: usize) -> anyhow::Result<()> {
         let mut committed = self.committed.lock().unwrap();
         let mut known = self.known.lock().unwrap();
         for values in batch {

@@ -15,10 +15,6 @@ use super::{Evaluator, Method, Tune};
 /// interrupted) or whose figure is not finite: far worse than any real one.
 const UNSCORED: f64 = 1e30;
 
-/// What CMA-ES minimises for an infeasible candidate: worse than any feasible score (a few
-/// units: the defaults score Σ weights), and less bad the closer to feasible.
-const INFEASIBLE: f64 = 1e3;
-
 /// Runs the spec's optimizer to its budget; `Ok(false)` if interrupted.
 pub fn run(tune: &Tune, ev: &Evaluator) -> anyhow::Result<bool> {
     match tune.spec.optimizer.method {
@@ -61,16 +57,10 @@ impl moors::ConstraintsFn for Violation<'_, '_> {
 /// generations as the budget allows.
 fn nsga2(tune: &Tune, ev: &Evaluator) -> anyhow::Result<bool> {
     let o = &tune.spec.optimizer;
-    let population = o.population.unwrap_or(12);
+    let population = tune.spec.population();
     // The defaults are evaluation 0.
     let budget = o.evaluations - 1;
     let generations = budget.saturating_sub(population) / population;
-    anyhow::ensure!(
-        generations >= 1,
-        "optimizer.evaluations = {}: NSGA-II with population {population} needs at least {} (the defaults, a first population and one generation of offspring)",
-        o.evaluations,
-        1 + 2 * population
-    );
     let objectives = tune.spec.objectives.len();
     let generation = AtomicUsize::new(1);
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
@@ -150,24 +140,27 @@ fn cmaes(tune: &Tune, ev: &Evaluator) -> anyhow::Result<bool> {
         let u: Vec<f64> = x.iter().map(|&x| reflect(x)).collect();
         let values = ev.values_at(&u);
         match ev.evaluate(&values) {
+            // CMA-ES only ranks the values: every feasible score is squashed into (0, 1), so
+            // that any infeasible candidate ranks below it, the nearer feasible the better.
             Some(e) => {
                 pending.lock().unwrap().push(values);
-                if e.feasible() {
-                    finite_or_unscored(e.score)
+                if e.feasible() && e.score.is_finite() {
+                    e.score.atan() / std::f64::consts::PI + 0.5
                 } else {
-                    INFEASIBLE + e.violation.min(INFEASIBLE)
+                    1.0 + e.violation.min(1e12)
                 }
             }
             None => UNSCORED,
         }
     };
-    let mut options = cmaes::CMAESOptions::new(mean, o.sigma)
+    // Whole generations within the budget, so that none is cut short (a candidate run and
+    // not logged would be run again by every resume).
+    let population = tune.spec.population();
+    let generations = budget / population;
+    let mut cma = cmaes::CMAESOptions::new(mean, o.sigma)
         .seed(o.seed)
-        .max_function_evals(budget);
-    if let Some(p) = o.population {
-        options = options.population_size(p);
-    }
-    let mut cma = options
+        .population_size(population)
+        .max_generations(generations)
         .build(objective)
         .map_err(|e| anyhow::anyhow!("cannot set up CMA-ES: {e:?}"))?;
     let mut generation = 1;
@@ -185,7 +178,7 @@ fn cmaes(tune: &Tune, ev: &Evaluator) -> anyhow::Result<bool> {
         });
         ev.commit(&batch, generation)?;
         generation += 1;
-        if end.is_some() || ev.count() >= o.evaluations {
+        if end.is_some() || generation > generations {
             return Ok(true);
         }
     }

@@ -41,22 +41,23 @@ pub struct Log {
 impl Log {
     /// Starts `path` afresh with the `kept` evaluations of an earlier run.
     pub fn create(spec: &TuneSpec, path: &Path, kept: &[Evaluation]) -> anyhow::Result<Log> {
-        let file = std::fs::File::create(path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
-        let mut log = Log {
-            writer: csv::Writer::from_writer(file),
-            next: 0,
-            path: path.to_path_buf(),
-        };
-        log.writer
-            .write_record(header(spec))
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        // The kept rows are written to a new file that replaces the old one whole, so a kill
+        // now cannot lose the evaluations already logged.
+        let mut start = csv::Writer::from_writer(Vec::new());
+        start.write_record(header(spec))?;
         for e in kept {
-            log.append(e)?;
+            start.write_record(row(e))?;
         }
-        log.next = kept.len();
-        log.flush()?;
-        Ok(log)
+        write_atomically(path, start.into_inner().context("evaluation log")?)?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot open {}", path.display()))?;
+        Ok(Log {
+            writer: csv::Writer::from_writer(file),
+            next: kept.len(),
+            path: path.to_path_buf(),
+        })
     }
 
     /// The index the next new evaluation gets.
@@ -68,15 +69,8 @@ impl Log {
 
     /// Adds a row.
     pub fn append(&mut self, e: &Evaluation) -> anyhow::Result<()> {
-        let mut row = vec![e.index.to_string(), e.generation.to_string()];
-        row.extend(e.values.iter().map(|v| number(*v)));
-        row.extend(e.objectives.iter().map(|v| number(*v)));
-        row.push(number(e.score));
-        row.push(number(e.violation));
-        row.push(e.feasible().to_string());
-        row.push(e.status.clone());
         self.writer
-            .write_record(&row)
+            .write_record(row(e))
             .with_context(|| format!("cannot write {}", self.path.display()))
     }
 
@@ -94,13 +88,29 @@ impl Log {
     }
 }
 
+/// An evaluation as a row of the log.
+fn row(e: &Evaluation) -> Vec<String> {
+    let mut row = vec![e.index.to_string(), e.generation.to_string()];
+    row.extend(e.values.iter().map(|v| number(*v)));
+    row.extend(e.objectives.iter().map(|v| number(*v)));
+    row.push(number(e.score));
+    row.push(number(e.violation));
+    row.push(e.feasible().to_string());
+    row.push(e.status.clone());
+    row
+}
+
 /// The evaluations of a log written by `spec`'s tune, in order (a last row cut short by a
-/// kill is dropped).
+/// kill, which has no line end, is dropped).
 pub fn read_log(spec: &TuneSpec, path: &Path) -> anyhow::Result<Vec<Evaluation>> {
+    let text = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let whole_lines = text
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(&text[..0], |end| &text[..=end]);
     let mut reader = csv::ReaderBuilder::new()
         .flexible(true)
-        .from_path(path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
+        .from_reader(whole_lines);
     let expected = header(spec);
     let found: Vec<String> = reader.headers()?.iter().map(String::from).collect();
     anyhow::ensure!(
@@ -178,6 +188,8 @@ pub fn scene_snippet(spec: &TuneSpec, values: &[f64], comment: &str) -> String {
             None => tables.push((table.to_string(), vec![entry])),
         }
     }
+    // Keys of no table first: after a [table] header they would belong to it.
+    tables.sort_by_key(|(t, _)| !t.is_empty());
     for (table, keys) in tables {
         if !table.is_empty() {
             out.push_str(&format!("\n[{table}]\n"));
@@ -285,16 +297,7 @@ pub fn write_front(
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(header(spec))?;
     for e in pareto_front(evaluations) {
-        let mut row = vec![e.index.to_string(), e.generation.to_string()];
-        row.extend(e.values.iter().map(|v| number(*v)));
-        row.extend(e.objectives.iter().map(|v| number(*v)));
-        row.extend([
-            number(e.score),
-            number(e.violation),
-            e.feasible().to_string(),
-            e.status.clone(),
-        ]);
-        w.write_record(&row)?;
+        w.write_record(row(e))?;
     }
     write_atomically(
         &dir.join("pareto.csv"),

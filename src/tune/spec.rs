@@ -343,24 +343,12 @@ impl TuneSpec {
             ));
         }
         let o = &file.optimizer;
-        if o.evaluations < 2 || o.evaluations > MAX_EVALUATIONS {
-            return Err(fail(
-                "optimizer.evaluations",
-                format!(
-                    "{}: expected 2 to {MAX_EVALUATIONS} evaluations",
-                    o.evaluations
-                ),
-            ));
-        }
         if let Some(p) = o.population
-            && (p < 2 || p >= o.evaluations)
+            && !(2..=MAX_EVALUATIONS).contains(&p)
         {
             return Err(fail(
                 "optimizer.population",
-                format!(
-                    "{p}: expected at least 2 and fewer than the {} evaluations",
-                    o.evaluations
-                ),
+                format!("{p}: expected at least 2 candidates per generation"),
             ));
         }
         if !(o.sigma.is_finite() && o.sigma > 0.0 && o.sigma <= 1.0) {
@@ -369,7 +357,7 @@ impl TuneSpec {
                 format!("{}: expected a share of the search box in (0, 1]", o.sigma),
             ));
         }
-        Ok(TuneSpec {
+        let spec = TuneSpec {
             name: file.name.unwrap_or_else(|| {
                 path.file_stem()
                     .map(|s| s.to_string_lossy().into_owned())
@@ -381,11 +369,42 @@ impl TuneSpec {
             objectives: file.objective,
             constraints: file.constraints,
             optimizer: file.optimizer,
-        })
+        };
+        spec.check_budget()
+            .map_err(|problem| fail("optimizer.evaluations", problem))?;
+        Ok(spec)
     }
 }
 
 impl TuneSpec {
+    /// Candidates per generation: the file's, or NSGA-II's 12, or CMA-ES's 4 + ⌊3 ln n⌋.
+    pub fn population(&self) -> usize {
+        self.optimizer
+            .population
+            .unwrap_or_else(|| match self.optimizer.method {
+                Method::Nsga2 => 12,
+                Method::Cmaes => 4 + (3.0 * (self.parameters.len() as f64).ln()).floor() as usize,
+            })
+    }
+
+    /// The fewest evaluations the optimizer can use: the defaults and two generations.
+    pub fn min_evaluations(&self) -> usize {
+        1 + 2 * self.population()
+    }
+
+    /// Checks the budget against the optimizer: the problem, starting with the value.
+    fn check_budget(&self) -> Result<(), String> {
+        let n = self.optimizer.evaluations;
+        if !(self.min_evaluations()..=MAX_EVALUATIONS).contains(&n) {
+            return Err(format!(
+                "{n}: expected {} to {MAX_EVALUATIONS} evaluations (the defaults and at least two generations of {})",
+                self.min_evaluations(),
+                self.population()
+            ));
+        }
+        Ok(())
+    }
+
     /// Replaces the optimizer (`--method nsga2|cmaes`).
     pub fn set_method(&mut self, method: &str) -> anyhow::Result<()> {
         self.optimizer.method = match method {
@@ -398,14 +417,9 @@ impl TuneSpec {
 
     /// Replaces the budget (`--evaluations`).
     pub fn set_evaluations(&mut self, n: usize) -> anyhow::Result<()> {
-        let population = self.optimizer.population.unwrap_or(2);
-        if !(2..=MAX_EVALUATIONS).contains(&n) || n <= population {
-            anyhow::bail!(
-                "--evaluations {n}: expected 2 to {MAX_EVALUATIONS}, and more than the population ({population})"
-            );
-        }
         self.optimizer.evaluations = n;
-        Ok(())
+        self.check_budget()
+            .map_err(|problem| anyhow::anyhow!("--evaluations {problem}"))
     }
 }
 
