@@ -309,3 +309,67 @@ fn candidates_are_scored_as_twmr_run_scores_them() {
         );
     }
 }
+
+/// SIGTERM (what Slurm sends at the time limit) in the middle of a generation: the tune ends
+/// promptly with exit code 130 and its log of whole generations, and the same command again
+/// ends with the log and result of an uninterrupted tune.
+#[test]
+fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
+    let dir = fresh_dir("sigterm");
+    let body = TWO_OBJECTIVES.replace("evaluations = 17", "evaluations = 41");
+    let path = tune_file(&dir, "two", "", &body);
+    let tune_into = |out: &Path| {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_twmr"));
+        command
+            .args(["tune", path.to_str().unwrap(), "--jobs", "2", "--out"])
+            .arg(out)
+            .stderr(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::null());
+        command
+    };
+    let whole = dir.join("whole");
+    assert!(tune_into(&whole).output().unwrap().status.success());
+
+    let parts = dir.join("parts");
+    let log = parts.join("two.tune/evaluations.csv");
+    let child = tune_into(&parts).spawn().expect("twmr starts");
+    // Wait for the defaults and the first population (6 lines with the header), then stop it
+    // while the next generation runs.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::read_to_string(&log).map_or(0, |t| t.lines().count()) < 6 {
+        assert!(std::time::Instant::now() < deadline, "no first generation");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    let out = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the tune ends within 30 s of SIGTERM")
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(
+        stderr.contains("run the same command again to resume"),
+        "{stderr}"
+    );
+    let logged = std::fs::read_to_string(&log).unwrap().lines().count() - 1;
+    assert!((5..41).contains(&logged), "{logged} evaluations logged");
+    assert!(!parts.join("two.tune/best.toml").exists());
+
+    assert!(tune_into(&parts).output().unwrap().status.success());
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join("two.tune").join(f)).unwrap();
+    assert_eq!(
+        read(&parts, "evaluations.csv"),
+        read(&whole, "evaluations.csv")
+    );
+    assert_eq!(read(&parts, "best.toml"), read(&whole, "best.toml"));
+}

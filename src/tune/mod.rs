@@ -176,10 +176,24 @@ impl Tune {
                 }
             }
         }
+        // The robots as loaded too: an edited URDF (a mass, a radius) is another setup.
+        let robots = tune
+            .cases
+            .iter()
+            .chain(&tune.holdout)
+            .map(|c| {
+                let scene = tune.scene_of(c, &tune.defaults)?;
+                Ok(serde_json::to_value(crate::summary::RobotFigures::new(
+                    &c.model,
+                    scene.physics.gravity,
+                ))?)
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
         let setup = serde_json::json!({
             "twmr_sim": env!("CARGO_PKG_VERSION"),
             "spec": tune.spec,
             "scenes": scenes,
+            "robots": robots,
         });
         Ok(Tune { setup, ..tune })
     }
