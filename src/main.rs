@@ -524,9 +524,9 @@ fn tune_command(
         input(spec.set_evaluations(n))?;
     }
     let tune = input(Tune::plan(spec, out))?;
-    let budget = tune.spec.optimizer.evaluations;
+    let budget = tune.spec.planned_evaluations();
     eprintln!(
-        "tune {}: {} parameters, {} objectives, {} cases (+{} held out), up to {budget} evaluations by {:?}",
+        "tune {}: {} parameters, {} objectives, {} cases (+{} held out), up to {budget} evaluations by {}",
         tune.spec.name,
         tune.spec.parameters.len(),
         tune.spec.objectives.len(),

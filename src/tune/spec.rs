@@ -147,6 +147,15 @@ pub enum Method {
     Cmaes,
 }
 
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Nsga2 => "NSGA-II (moors)",
+            Method::Cmaes => "CMA-ES (cmaes)",
+        })
+    }
+}
+
 /// The optimizer and its budget.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -200,8 +209,23 @@ impl TuneSpec {
             .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
         let fail =
             |key: &str, problem: String| anyhow::anyhow!("{}: {key}: {problem}", path.display());
-        let file: TuneFile = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message()))?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            anyhow::anyhow!(
+                "{}: {}TOML syntax: {}",
+                path.display(),
+                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
+                e.message()
+            )
+        })?;
+        // The path of a bad value names its key (`optimizer.method: unknown variant ...`).
+        let file: TuneFile =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                let key = e.path().to_string();
+                anyhow::anyhow!("{}: {key}: {}", path.display(), e.inner().message())
+            })?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut common = Vec::new();
         let mut set = Vec::new();
@@ -385,6 +409,17 @@ impl TuneSpec {
                 Method::Nsga2 => 12,
                 Method::Cmaes => 4 + (3.0 * (self.parameters.len() as f64).ln()).floor() as usize,
             })
+    }
+
+    /// The evaluations the optimizer spends of the budget: the defaults and whole
+    /// generations (NSGA-II: a first population, then offspring of its size).
+    pub fn planned_evaluations(&self) -> usize {
+        let p = self.population();
+        let budget = self.optimizer.evaluations.saturating_sub(1);
+        match self.optimizer.method {
+            Method::Nsga2 => 1 + p + budget.saturating_sub(p) / p * p,
+            Method::Cmaes => 1 + budget / p * p,
+        }
     }
 
     /// The fewest evaluations the optimizer can use: the defaults and two generations.
