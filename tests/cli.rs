@@ -1,5 +1,7 @@
 //! The `twmr` command line as a user meets it: outputs, determinism, and bad input.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -459,16 +461,7 @@ fn run_bounded(mut command: Command, limit: std::time::Duration) -> Output {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("starts");
-    let pid = child.id();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || tx.send(child.wait_with_output()));
-    match rx.recv_timeout(limit) {
-        Ok(output) => output.expect("waits"),
-        Err(_) => {
-            let _ = Command::new("kill").args(["-9", &pid.to_string()]).status();
-            panic!("{command:?} did not end within {limit:?}");
-        }
-    }
+    common::output_within(child, limit)
 }
 
 /// The names in `dir`.

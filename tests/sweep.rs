@@ -1,5 +1,7 @@
 //! `twmr sweep`: every combination runs, in parallel, each exactly as `twmr run` would.
 
+mod common;
+
 use std::process::Command;
 
 /// An empty directory of this test process, named `name`.
@@ -147,14 +149,8 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
             .unwrap()
             .success()
     );
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    let out = rx
-        .recv_timeout(std::time::Duration::from_secs(30))
-        .expect("the sweep ends within 30 s of SIGTERM")
-        .unwrap();
+    // It must end within 30 s of SIGTERM.
+    let out = common::output_within(child, std::time::Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("of 6 runs completed"), "{stderr}");

@@ -1,6 +1,8 @@
 //! `twmr tune`: candidates scored in contact physics, an optimizer from its crate, and a log
 //! that makes the result the same at any `--jobs` and after an interruption.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -347,14 +349,8 @@ fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
             .unwrap()
             .success()
     );
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    let out = rx
-        .recv_timeout(std::time::Duration::from_secs(30))
-        .expect("the tune ends within 30 s of SIGTERM")
-        .unwrap();
+    // It must end within 30 s of SIGTERM.
+    let out = common::output_within(child, std::time::Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(

@@ -67,3 +67,25 @@ pub fn run_with_outputs(scene: &Scene, options: RunOptions) -> (RunReport, tempf
         run_scene(scene, &model, &options, &AtomicBool::new(false), |_| {}).expect("run succeeds");
     (report, dir)
 }
+
+/// The output of `child` once it ends, which must be within `limit`: a hang is killed and
+/// fails the test instead of stalling the suite.
+pub fn output_within(
+    child: std::process::Child,
+    limit: std::time::Duration,
+) -> std::process::Output {
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(limit) {
+        Ok(output) => output.expect("the process's output"),
+        Err(_) => {
+            let _ = std::process::Command::new("kill")
+                .args(["-9", &pid.to_string()])
+                .status();
+            panic!("process {pid} did not end within {limit:?}");
+        }
+    }
+}
