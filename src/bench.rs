@@ -121,6 +121,7 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         let mut world = World::new(
             model,
             &surface,
+            &crate::terrain::Terrain::new(&surface, scene.physics.gravity),
             &scene.robot,
             &scene.physics,
             &scene.initial,

@@ -46,16 +46,22 @@ impl Simulation {
         let steps_per_control = scene.steps_per_control();
         let control_dt = scene.physics.dt * steps_per_control as f64;
         let slip = scene.physics.slip_criterion();
+        // The ground's shape and gravity, once, for the physics, the loads and the analytic
+        // models.
+        let terrain = Terrain::new(surface, scene.physics.gravity);
         let loads = model
             // Into the ground under the start: g cos α on a slope.
-            .load_model(
-                Terrain::new(surface, scene.physics.gravity)
-                    .gravity_at(scene.initial.x, scene.initial.y)
-                    .1,
-            )
+            .load_model(terrain.gravity_at(scene.initial.x, scene.initial.y).1)
             .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
         Simulation {
-            world: World::new(model, surface, &scene.robot, &scene.physics, &scene.initial),
+            world: World::new(
+                model,
+                surface,
+                &terrain,
+                &scene.robot,
+                &scene.physics,
+                &scene.initial,
+            ),
             controller: Controller::new(
                 model,
                 &scene.controller,
@@ -68,7 +74,7 @@ impl Simulation {
                 AnalyticModels::new(
                     model,
                     surface,
-                    scene.physics.gravity,
+                    &terrain,
                     loads,
                     &scene.initial,
                     &scene.analytic,

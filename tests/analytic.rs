@@ -10,10 +10,11 @@ use twmr_sim::surface::SurfaceMap;
 
 /// The analytic models of a scene, the predictor fed the measured normal forces.
 fn analytic_models(scene: &Scene, model: &RobotModel) -> AnalyticModels {
+    let surface = SurfaceMap::new(&scene.ground);
     AnalyticModels::new(
         model,
-        &SurfaceMap::new(&scene.ground),
-        scene.physics.gravity,
+        &surface,
+        &twmr_sim::terrain::Terrain::new(&surface, scene.physics.gravity),
         model
             .load_model(scene.physics.gravity)
             .with_lateral_compliance(scene.physics.lateral_stiffness_per_load),

@@ -100,14 +100,14 @@ impl AnalyticModels {
     pub fn new(
         robot: &RobotModel,
         surface: &SurfaceMap,
-        gravity: f64,
+        terrain: &Terrain,
         loads: LoadModel,
         initial: &InitialState,
         params: &AnalyticParams,
         paper_normal_force: f64,
         slip: SlipCriterion,
     ) -> Self {
-        let terrain = Terrain::new(surface, gravity);
+        let terrain = terrain.clone();
         let planar = Params {
             plane_gravity: terrain.gravity_at(initial.x, initial.y).0,
             ..Params::new(robot)

@@ -48,17 +48,18 @@ pub struct World {
 }
 
 impl World {
-    /// Builds the world: the ground with the friction of `surface`, and the robot `model` (its
-    /// wheels and caster as `robot` says) at its `initial` state, stepped as `params` says.
+    /// Builds the world: the ground of `terrain` with the friction of `surface`, under the
+    /// terrain's gravity, and the robot `model` (its wheels and caster as `robot` says) at its
+    /// `initial` state, stepped as `params` says.
     pub fn new(
         model: &RobotModel,
         surface: &SurfaceMap,
+        terrain: &Terrain,
         robot: &RobotSpec,
         params: &PhysicsParams,
         initial: &InitialState,
     ) -> World {
         let mut physics = PhysicsWorld::new();
-        let terrain = Terrain::new(surface, params.gravity);
         let g = terrain.gravity();
         physics.gravity = Vec3::new(g.x as f32, g.y as f32, g.z as f32);
         let integration = &mut physics.integration_parameters;
@@ -70,7 +71,7 @@ impl World {
         integration.warmstart_coefficient = params.warmstart as f32;
         integration.friction_in_bias_pass = params.friction_in_bias_pass;
 
-        let ground = insert_ground(&mut physics, surface, &terrain);
+        let ground = insert_ground(&mut physics, surface, terrain);
         let bodies = insert_bodies(&mut physics, model, initial);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only

@@ -33,9 +33,11 @@ pub fn setup(overrides: &[&str]) -> (Scene, RobotModel) {
 
 /// The Rapier world of a scene, with the robot at its initial state.
 pub fn world(scene: &Scene, model: &RobotModel) -> World {
+    let surface = SurfaceMap::new(&scene.ground);
     World::new(
         model,
-        &SurfaceMap::new(&scene.ground),
+        &surface,
+        &twmr_sim::terrain::Terrain::new(&surface, scene.physics.gravity),
         &scene.robot,
         &scene.physics,
         &scene.initial,
