@@ -369,3 +369,27 @@ fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
     );
     assert_eq!(read(&parts, "best.toml"), read(&whole, "best.toml"));
 }
+
+/// Every tune file shipped under scenes/tune/ reads, and its cases and parameters resolve.
+#[test]
+fn the_shipped_tune_files_load_and_plan() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tune");
+    let out = fresh_dir("shipped");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let spec = TuneSpec::load(&path, &[]).unwrap_or_else(|e| panic!("{e:#}"));
+            let tune = Tune::plan(spec, &out).unwrap_or_else(|e| panic!("{e:#}"));
+            assert_eq!(tune.defaults.len(), tune.spec.parameters.len());
+            assert_eq!(
+                tune.spec.planned_evaluations(),
+                tune.spec.optimizer.evaluations,
+                "{}: the budget is whole generations",
+                path.display()
+            );
+            count += 1;
+        }
+    }
+    assert!(count >= 2, "{count} tune files");
+}
