@@ -85,6 +85,51 @@ fn scene_key_unit(key: &str) -> Option<&'static str> {
     })
 }
 
+/// Draws a plot with `draw(root, scale)` and writes it to `out`: SVG of `size`, or, if `out`
+/// ends in `.png`, a PNG of twice that size with text and lines scaled by 2, so that it is
+/// sharp at README width. (A macro: the drawing is generic over the backend.)
+macro_rules! write_plot {
+    ($out:expr, $size:expr, |$root:ident, $scale:ident| $draw:expr) => {{
+        let out: &Path = $out;
+        let (w, h): (u32, u32) = $size;
+        // Text is measured with the font for SVG too.
+        register_font();
+        let bytes = if out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            let (w, h) = (2 * w, 2 * h);
+            let mut pixels = vec![0u8; (w * h * 3) as usize];
+            {
+                let $root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+                let $scale = 2.0;
+                $draw?;
+            }
+            encode_png(out, w, h, pixels)?
+        } else {
+            let mut svg = String::new();
+            {
+                let $root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+                let $scale = 1.0;
+                $draw?;
+            }
+            svg.into_bytes()
+        };
+        crate::output::write_atomically(out, bytes)?;
+        Ok(())
+    }};
+}
+
+/// RGB `pixels` of a `w` × `h` image as PNG bytes.
+fn encode_png(out: &Path, w: u32, h: u32, pixels: Vec<u8>) -> anyhow::Result<Vec<u8>> {
+    let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
+    let mut encoded = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut encoded, image::ImageOutputFormat::Png)
+        .with_context(|| format!("cannot encode {}", out.display()))?;
+    Ok(encoded.into_inner())
+}
+
 /// Reads `table` and plots `spec` to `out` (SVG, or PNG if `out` ends in `.png`).
 pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<()> {
     let mut reader = csv::Reader::from_path(table)
@@ -178,35 +223,9 @@ pub fn line_plot(
     series: &[Series],
     points: &[(String, f64, f64)],
 ) -> anyhow::Result<()> {
-    let png = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    // Text is measured with the font for SVG too.
-    register_font();
-    let bytes = if png {
-        // Twice the SVG's size, so it is sharp at README width.
-        let (w, h) = (1600u32, 1000u32);
-        let mut pixels = vec![0u8; (w * h * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-            draw_plot(root, 2.0, out, title, x_label, y_label, log, series, points)?;
-        }
-        let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
-        let mut encoded = std::io::Cursor::new(Vec::new());
-        image
-            .write_to(&mut encoded, image::ImageOutputFormat::Png)
-            .with_context(|| format!("cannot encode {}", out.display()))?;
-        encoded.into_inner()
-    } else {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (800, 500)).into_drawing_area();
-            draw_plot(root, 1.0, out, title, x_label, y_label, log, series, points)?;
-        }
-        svg.into_bytes()
-    };
-    crate::output::write_atomically(out, bytes)?;
-    Ok(())
+    write_plot!(out, (800, 500), |root, scale| draw_plot(
+        root, scale, out, title, x_label, y_label, log, series, points
+    ))
 }
 
 /// Draws the plot on `root`, its text and lines scaled by `scale`.
@@ -368,34 +387,16 @@ pub fn category_plot(
     value_label: &str,
     series: &[Series],
 ) -> anyhow::Result<()> {
-    let png = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    register_font();
     let height = 140 + 40 * categories.len() as u32;
-    let bytes = if png {
-        let (w, h) = (1600u32, 2 * height);
-        let mut pixels = vec![0u8; (w * h * 3) as usize];
-        {
-            let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
-            draw_categories(root, 2.0, out, title, categories, value_label, series)?;
-        }
-        let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
-        let mut encoded = std::io::Cursor::new(Vec::new());
-        image
-            .write_to(&mut encoded, image::ImageOutputFormat::Png)
-            .with_context(|| format!("cannot encode {}", out.display()))?;
-        encoded.into_inner()
-    } else {
-        let mut svg = String::new();
-        {
-            let root = SVGBackend::with_string(&mut svg, (800, height)).into_drawing_area();
-            draw_categories(root, 1.0, out, title, categories, value_label, series)?;
-        }
-        svg.into_bytes()
-    };
-    crate::output::write_atomically(out, bytes)?;
-    Ok(())
+    write_plot!(out, (800, height), |root, scale| draw_categories(
+        root,
+        scale,
+        out,
+        title,
+        categories,
+        value_label,
+        series
+    ))
 }
 
 fn draw_categories<DB: DrawingBackend>(

@@ -382,11 +382,7 @@ fn signal_run(dir: &Path, signal: &str, after: std::time::Duration) -> std::proc
         .spawn()
         .expect("twmr starts");
     std::thread::sleep(after);
-    let killed = Command::new("kill")
-        .args([format!("-{signal}"), child.id().to_string()])
-        .status()
-        .expect("kill runs");
-    assert!(killed.success());
+    common::send_signal(child.id(), signal);
     // Bounded by the harness, not by luck: a hang fails here.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     loop {

@@ -142,13 +142,7 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
         .spawn()
         .expect("twmr starts");
     std::thread::sleep(std::time::Duration::from_millis(600));
-    assert!(
-        Command::new("kill")
-            .args(["-TERM", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
+    common::send_signal(child.id(), "TERM");
     // It must end within 30 s of SIGTERM.
     let out = common::output_within(child, std::time::Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&out.stderr);

@@ -342,13 +342,7 @@ fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
         assert!(std::time::Instant::now() < deadline, "no first generation");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    assert!(
-        Command::new("kill")
-            .args(["-TERM", &child.id().to_string()])
-            .status()
-            .unwrap()
-            .success()
-    );
+    common::send_signal(child.id(), "TERM");
     // It must end within 30 s of SIGTERM.
     let out = common::output_within(child, std::time::Duration::from_secs(30));
     let stderr = String::from_utf8_lossy(&out.stderr);

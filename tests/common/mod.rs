@@ -91,3 +91,12 @@ pub fn output_within(
         }
     }
 }
+
+/// Sends `signal` (`TERM`, `INT`, ...) to the process `pid`, through kill(1).
+pub fn send_signal(pid: u32, signal: &str) {
+    let sent = std::process::Command::new("kill")
+        .args([format!("-{signal}"), pid.to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success(), "kill -{signal} {pid}");
+}
