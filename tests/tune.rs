@@ -387,3 +387,26 @@ fn the_shipped_tune_files_load_and_plan() {
     }
     assert!(count >= 2, "{count} tune files");
 }
+
+/// A case that sets a tuned key of its own would make "the defaults" two sets of gains: the
+/// tune refuses it, naming the key.
+#[test]
+fn cases_that_disagree_on_a_tuned_default_are_refused() {
+    let dir = fresh_dir("disagree");
+    let path = tune_file(&dir, "one", "", ONE_GAIN);
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/circle_on_path.toml");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    text.push_str(&format!(
+        "[[case]]\nscene = \"{}\"\nset = {{ controller.k2 = 2.0 }}\n",
+        scene.display()
+    ));
+    std::fs::write(&path, text).unwrap();
+    let err = match Tune::plan(TuneSpec::load(&path, &[]).unwrap(), &dir) {
+        Ok(_) => panic!("a tune whose cases disagree on k2's default was planned"),
+        Err(e) => format!("{e:#}"),
+    };
+    assert!(
+        err.contains("parameters.controller.k2: the cases disagree on its default"),
+        "{err}"
+    );
+}

@@ -579,6 +579,14 @@ evaluations = 10
                 ("min = 0.1", "min = 0.0"),
                 "a log-scaled parameter needs min > 0",
             ),
+            (
+                ("\"cmaes\"", "\"pso\""),
+                "optimizer.method: unknown variant `pso`",
+            ),
+            (
+                ("evaluations = 10", "evaluations = \"ten\""),
+                "optimizer.evaluations: invalid type",
+            ),
         ] {
             let err = load(&GOOD.replace(change.0, change.1))
                 .unwrap_err()
