@@ -491,14 +491,15 @@ impl Tune {
                 })
                 .collect::<anyhow::Result<Vec<Summary>>>()
         })?;
+        // The results come in pairs, default then tuned, in the order of `all`.
+        let mut results = results.into_iter();
         Ok(all
             .iter()
-            .enumerate()
-            .map(|(i, (c, held_out))| outputs::ValidationRow {
+            .map(|(c, held_out)| outputs::ValidationRow {
                 case: c.case.label.clone(),
                 held_out: *held_out,
-                default: results[2 * i].clone(),
-                tuned: results[2 * i + 1].clone(),
+                default: results.next().expect("a default run per case"),
+                tuned: results.next().expect("a tuned run per case"),
             })
             .collect())
     }

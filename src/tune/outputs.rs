@@ -214,7 +214,8 @@ pub struct ValidationRow {
     pub tuned: Summary,
 }
 
-/// The metrics the validation shows: the objectives' and the three the issue names.
+/// The metrics the validation shows: the objectives', then tracking after the transient, torque
+/// variation and slip time.
 fn validation_metrics(spec: &TuneSpec) -> Vec<String> {
     let mut m: Vec<String> = Vec::new();
     for name in spec.objectives.iter().map(|o| o.metric.as_str()).chain([
