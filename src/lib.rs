@@ -19,6 +19,7 @@
 // Ports and shared rules: these import none of the boxes below.
 pub mod artefacts;
 pub mod initial;
+pub mod input;
 pub mod measurement;
 pub mod normal_force;
 pub mod output;

@@ -108,10 +108,10 @@ impl Scene {
     /// Reads, overrides, deserializes and validates a scene file. The robot URDF path is
     /// resolved relative to the scene file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        let text = crate::input::read_document(path).map_err(|e| SceneError {
             file: path.to_path_buf(),
             key: None,
-            message: format!("cannot read scene: {e}"),
+            message: format!("scene: {e}"),
         })?;
         Self::from_str_with_overrides(&text, path, overrides)
     }
@@ -190,23 +190,8 @@ impl Scene {
         let at = |e: ParamError| SceneError::at(file, e.key, e.message);
         // Outputs are NAME.summary.json and the like, and a sweep appends its values: leave
         // room under the usual 255-byte file-name limit.
-        if self.name.is_empty()
-            || self.name == "."
-            || self.name == ".."
-            || self.name.len() > 200
-            || self
-                .name
-                .contains(|c: char| c == '/' || c == '\\' || c.is_control())
-        {
-            return Err(SceneError::at(
-                file,
-                "name",
-                format!(
-                    "got {:?}, expected a file-name-safe name of at most 200 bytes",
-                    self.name
-                ),
-            ));
-        }
+        crate::input::check_file_name(&self.name, 200)
+            .map_err(|m| SceneError::at(file, "name", m))?;
         param::positive("duration", self.duration, "(s)").map_err(at)?;
         if self.duration > 1e6 {
             return Err(SceneError::at(
