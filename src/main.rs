@@ -660,7 +660,9 @@ fn run_scene_command(args: RunArgs, compare: bool) -> anyhow::Result<ExitCode> {
     if let Some((_, path)) = &report.comparison {
         eprintln!("wrote {}", path.display());
     }
-    eprintln!("wrote {}", report.summary_path.display());
+    if let Some(path) = &report.summary_path {
+        eprintln!("wrote {}", path.display());
+    }
     if args.print_summary {
         println!("{}", serde_json::to_string_pretty(s)?);
     }

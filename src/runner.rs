@@ -69,8 +69,9 @@ pub struct RunReport {
     pub rrd_path: Option<PathBuf>,
     /// `<out>/<scene>.csv`, if written.
     pub csv_path: Option<PathBuf>,
-    /// `<out>/<scene>.summary.json`.
-    pub summary_path: PathBuf,
+    /// `<out>/<scene>.summary.json`; `None` when this run wrote nothing (its recording failed
+    /// and an earlier run's outputs were kept).
+    pub summary_path: Option<PathBuf>,
     /// Analytic vs physics slip, when the analytic models ran (also written to
     /// `<out>/<scene>.compare.json`).
     pub comparison: Option<(SlipComparison, PathBuf)>,
@@ -314,6 +315,23 @@ pub fn run_scene(
     };
 
     let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
+    // A run whose recording failed is not a complete run: it never replaces an earlier run's
+    // outputs (the summary on disk vouches for them), and writes its CSV and summary only
+    // where there were none.
+    if matches!(summary.status, Status::RecordingFailed(_)) && paths.summary.exists() {
+        let kept = format!(
+            "the earlier run's outputs in {} are kept; this run's are not written",
+            options.out_dir.display()
+        );
+        return Ok(RunReport {
+            summary,
+            rrd_path: None,
+            csv_path: None,
+            summary_path: None,
+            comparison: None,
+            warnings: recorded.warnings.into_iter().chain([kept]).collect(),
+        });
+    }
     let mut files: Vec<PartialFile> = recorded.rrd.into_iter().chain(recorded.csv).collect();
     let rrd_written = options.rrd && recorded.rrd_error.is_none();
     let csv_written = options.csv;
@@ -331,7 +349,7 @@ pub fn run_scene(
         summary,
         rrd_path: rrd_written.then(|| paths.rrd.clone()),
         csv_path: csv_written.then(|| paths.csv.clone()),
-        summary_path,
+        summary_path: Some(summary_path),
         warnings: recorded.warnings,
     })
 }

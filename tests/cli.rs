@@ -567,3 +567,85 @@ fn spawn_without_a_viewer_that_starts_fails_promptly() {
     );
     assert!(listing(&dir).is_empty(), "{:?}", listing(&dir));
 }
+
+#[test]
+fn a_rerun_whose_recording_fails_keeps_the_earlier_complete_run() {
+    let dir = temp_dir("rrd-fails-keeps-earlier");
+    let out = dir.to_str().unwrap();
+    let earlier = twmr(&[
+        "run",
+        "scenes/circle.toml",
+        "--set",
+        "duration=2",
+        "--out",
+        out,
+    ]);
+    assert!(earlier.status.success());
+    let names = ["circle.csv", "circle.rrd", "circle.summary.json"];
+    assert_eq!(listing(&dir), names);
+    let read = |n: &str| std::fs::read(dir.join(n)).unwrap();
+    let before: Vec<Vec<u8>> = names.iter().map(|n| read(n)).collect();
+    // Without its CSV, and its recording past a 512 KiB limit: the run fails.
+    let output = twmr_with_file_limit(
+        512,
+        &["run", "scenes/circle.toml", "--no-csv", "--out", out],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("earlier run's outputs"), "{stderr}");
+    assert_eq!(listing(&dir), names);
+    for (name, bytes) in names.iter().zip(&before) {
+        assert!(read(name) == *bytes, "{name} changed");
+    }
+}
+
+/// Rows of the robot's chassis transform in the `.rrd` at `path` (one per recorded sample).
+fn chassis_rows(path: &Path) -> usize {
+    let mut f = std::fs::File::open(path).unwrap();
+    let stores =
+        rerun::ChunkStore::from_rrd_reader(&rerun::ChunkStoreConfig::COMPACTION_DISABLED, &mut f)
+            .expect("the recording decodes");
+    stores
+        .iter()
+        .filter(|(id, _)| id.is_recording())
+        .flat_map(|(_, store)| store.iter_physical_chunks())
+        .filter(|c| c.entity_path().to_string() == "/world/robot/base_link")
+        .map(|c| c.num_rows())
+        .sum()
+}
+
+#[test]
+fn a_viewer_that_stops_reading_never_costs_the_rrd_file_its_samples() {
+    // A "viewer" that accepts the connection and never reads a byte of it.
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for stream in listener.incoming() {
+            held.push(stream);
+        }
+    });
+    let dir = temp_dir("silent-viewer");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_twmr"));
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    command.args([
+        "run",
+        "scenes/circle.toml",
+        "--no-csv",
+        "--set",
+        "duration=60",
+        "--connect",
+        &url,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let output = run_bounded(command, std::time::Duration::from_secs(120));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("viewer did not keep up") && stderr.contains(".rrd file is complete"),
+        "{stderr}"
+    );
+    // 60 s at 50 Hz: samples at 0, 0.02, …, 60.00, every one in the file.
+    assert_eq!(chassis_rows(&dir.join("circle.rrd")), 3001);
+}

@@ -7,7 +7,7 @@
 mod sinks;
 mod static_scene;
 
-use sinks::{Layout, RrdFile};
+use sinks::{Layout, RrdFile, ViewerLink};
 pub use sinks::{RerunSinks, RrdTarget};
 pub use static_scene::{PLOTS, mu_color};
 
@@ -62,6 +62,7 @@ pub struct RerunRecorder {
     ghost: Option<Ghost>,
     stream: RecordingStream,
     rrd_file: Option<RrdFile>,
+    viewer: Option<ViewerLink>,
     columns: Vec<Column>,
     plotted: Vec<usize>,
     body_entities: Vec<String>,
@@ -92,7 +93,7 @@ impl RerunRecorder {
             key: model.bodies[CHASSIS].name.clone(),
             make: static_scene::blueprint,
         };
-        let (stream, rrd_file) = sinks.open(&setup.name, &layout)?;
+        let (stream, rrd_file, viewer) = sinks.open(&setup.name, &layout)?;
         stream.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
         let reference = setup.trajectory.polyline(setup.duration, n_path);
@@ -144,6 +145,7 @@ impl RerunRecorder {
             ghost,
             stream,
             rrd_file,
+            viewer,
             values: vec![Vec::new(); plotted.len()],
             plotted,
             columns,
@@ -285,18 +287,20 @@ impl RerunRecorder {
 
     /// Sends what is buffered, flushes the sinks and finishes the `.rrd` file (its footer).
     /// Fails when the file could not be written; returns a warning for the user when a viewer
-    /// did not take everything in time.
+    /// did not take everything in time (the file has every message all the same).
     pub fn finish(mut self) -> anyhow::Result<Option<String>> {
         let sent = self.send();
         // A viewer that never answers must not hang the run.
         let flushed = self
             .stream
             .flush_with_timeout(std::time::Duration::from_secs(10));
-        let warning = flushed.is_err().then(|| {
+        let missed = self.viewer.as_ref().map_or(0, ViewerLink::missed);
+        let warning = (flushed.is_err() || missed > 0).then(|| {
             format!(
-                "the Rerun viewer did not take the recording within 10 s{}",
+                "the Rerun viewer did not keep up and was let go: it missed {missed} messages \
+                 and may lack the end of the run{}",
                 if self.rrd_file.is_some() {
-                    "; the .rrd file may lack its last part"
+                    " (the .rrd file is complete)"
                 } else {
                     ""
                 }

@@ -3,9 +3,10 @@
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use rerun::blueprint::{Blueprint, BlueprintActivation};
@@ -32,12 +33,13 @@ impl RerunSinks {
     }
 
     /// Opens a stream named `name` to every sink, with `layout` as its default layout; the
-    /// `.rrd` file, if any, comes back as the handle that finishes it.
+    /// `.rrd` file, if any, comes back as the handle that finishes it, and the viewer, if any,
+    /// as the handle that says what it missed.
     pub(super) fn open(
         &self,
         name: &str,
         layout: &Layout,
-    ) -> anyhow::Result<(RecordingStream, Option<RrdFile>)> {
+    ) -> anyhow::Result<(RecordingStream, Option<RrdFile>, Option<ViewerLink>)> {
         let builder = RecordingStreamBuilder::new(APPLICATION_ID).recording_name(name);
         if let (Some(url), false) = (&self.connect, self.spawn)
             && !viewer_listening(url)?
@@ -73,7 +75,7 @@ impl RerunSinks {
                 );
             }
         }
-        if self.connect.is_some() || self.spawn {
+        let viewer = if self.connect.is_some() || self.spawn {
             let url = self
                 .connect
                 .clone()
@@ -84,13 +86,17 @@ impl RerunSinks {
                     rerun::DEFAULT_CONNECT_URL
                 )
             })?;
-            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
-        }
+            let (sink, link) = ViewerSink::new(rerun::sink::GrpcSink::new(uri));
+            sinks.push(Box::new(sink));
+            Some(link)
+        } else {
+            None
+        };
         let stream = builder.set_sinks(sinks)?;
         for msg in layout.messages()? {
             stream.record_msg(msg);
         }
-        Ok((stream, rrd_file))
+        Ok((stream, rrd_file, viewer))
     }
 }
 
@@ -297,4 +303,131 @@ fn viewer_listening(url: &str) -> anyhow::Result<bool> {
     Ok(addrs
         .iter()
         .any(|a| TcpStream::connect_timeout(a, timeout).is_ok()))
+}
+
+/// How long, over a whole recording, the stream may wait on a viewer that does not keep up
+/// before the viewer is let go (and the rest of the recording goes to the file only).
+const VIEWER_PATIENCE: Duration = Duration::from_secs(10);
+
+/// Messages queued for the viewer beyond those Rerun's gRPC client holds (100).
+const VIEWER_QUEUE: usize = 1024;
+
+/// A live viewer fed from a queue and a thread of its own.
+///
+/// Rerun's stream hands each message to every sink in turn on one thread, and its gRPC sink
+/// blocks while its queue is full: a viewer that stops reading would then hold up the `.rrd`
+/// file too, which kept half of a 60 s run with the status `completed`. Here a full queue
+/// waits at most [`VIEWER_PATIENCE`] over the whole recording (a slow viewer slows the run a
+/// little and misses nothing); past that the viewer is let go, the messages it misses are
+/// counted, and the file gets every message whatever the viewer does.
+struct ViewerSink {
+    queue: SyncSender<ViewerCmd>,
+    link: ViewerLink,
+    /// Patience left, shared by every send.
+    patience: Mutex<Duration>,
+}
+
+enum ViewerCmd {
+    Msg(LogMsg),
+    Flush(SyncSender<Result<(), String>>, Duration),
+}
+
+/// What a run learns of its viewer.
+#[derive(Clone, Default)]
+pub(super) struct ViewerLink {
+    missed: Arc<AtomicUsize>,
+    let_go: Arc<AtomicBool>,
+}
+
+impl ViewerLink {
+    /// Messages the viewer did not get, once it was let go.
+    pub(super) fn missed(&self) -> usize {
+        self.missed.load(Ordering::Relaxed)
+    }
+}
+
+impl ViewerSink {
+    fn new(grpc: rerun::sink::GrpcSink) -> (Self, ViewerLink) {
+        let (queue, commands) = std::sync::mpsc::sync_channel(VIEWER_QUEUE);
+        // The thread ends when the queue's sender is dropped, or with the process if the
+        // viewer never takes what it was sent.
+        std::thread::Builder::new()
+            .name("twmr-viewer".into())
+            .spawn(move || feed_viewer(grpc, commands))
+            .ok();
+        let link = ViewerLink::default();
+        let sink = ViewerSink {
+            queue,
+            link: link.clone(),
+            patience: Mutex::new(VIEWER_PATIENCE),
+        };
+        (sink, link)
+    }
+
+    /// Queues `cmd`, waiting while the queue is full for as long as patience lasts.
+    fn queue(&self, mut cmd: ViewerCmd) -> bool {
+        if self.link.let_go.load(Ordering::Relaxed) {
+            return false;
+        }
+        let mut patience = lock(&self.patience);
+        let start = Instant::now();
+        loop {
+            match self.queue.try_send(cmd) {
+                Ok(()) => break,
+                Err(TrySendError::Full(back)) if start.elapsed() < *patience => {
+                    cmd = back;
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+                Err(_) => {
+                    self.link.let_go.store(true, Ordering::Relaxed);
+                    *patience = Duration::ZERO;
+                    return false;
+                }
+            }
+        }
+        *patience = patience.saturating_sub(start.elapsed());
+        true
+    }
+}
+
+fn feed_viewer(grpc: rerun::sink::GrpcSink, commands: Receiver<ViewerCmd>) {
+    for cmd in commands {
+        match cmd {
+            ViewerCmd::Msg(msg) => grpc.send(msg),
+            ViewerCmd::Flush(done, timeout) => {
+                done.send(grpc.flush_blocking(timeout).map_err(|e| e.to_string()))
+                    .ok();
+            }
+        }
+    }
+}
+
+impl LogSink for ViewerSink {
+    fn send(&self, msg: LogMsg) {
+        if !self.queue(ViewerCmd::Msg(msg)) {
+            self.link.missed.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+
+    fn flush_blocking(&self, timeout: Duration) -> Result<(), rerun::sink::SinkFlushError> {
+        // Never longer than the patience a run has for its viewer.
+        let timeout = timeout.min(VIEWER_PATIENCE);
+        let (done, result) = std::sync::mpsc::sync_channel(1);
+        if !self.queue(ViewerCmd::Flush(done, timeout)) {
+            return Err(rerun::sink::SinkFlushError::Timeout);
+        }
+        match result.recv_timeout(timeout + Duration::from_secs(1)) {
+            Ok(Ok(())) => Ok(()),
+            Ok(Err(e)) => Err(rerun::sink::SinkFlushError::failed(e)),
+            Err(_) => {
+                self.link.let_go.store(true, Ordering::Relaxed);
+                Err(rerun::sink::SinkFlushError::Timeout)
+            }
+        }
+    }
+
+    fn default_batcher_config(&self) -> rerun::log::ChunkBatcherConfig {
+        // As Rerun's gRPC sink: a live stream.
+        rerun::log::ChunkBatcherConfig::LOW_LATENCY
+    }
 }
