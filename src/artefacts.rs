@@ -1,8 +1,7 @@
 //! Figures of the contact solver's artefacts at one step, computed once from the measurement
 //! (by the loop, into each [`crate::sample::Sample`]) and aggregated by the metrics. Coulomb
 //! contact physics says each is zero (or, for the split, undetermined); Rapier's solver does
-//! not quite agree, and a slip study must say by how much (`DESIGN.md`, "What Rapier's contacts
-//! get wrong for slip").
+//! not quite agree, and a slip study must say by how much (`docs/design.md#contact-artefacts`).
 
 use crate::measurement::Measurement;
 

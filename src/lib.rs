@@ -6,7 +6,7 @@
 //! Dinh et al., with the paper's analytic slip model run beside the physics and every run
 //! recorded for the Rerun viewer.
 //!
-//! The data flow of one run, one module per box (see `DESIGN.md`):
+//! The data flow of one run, one module per box (see `docs/design.md#data-flow`):
 //! [`scene`] → [`robot`], [`surface`], [`trajectory`] → [`physics`] ⇄ [`control`] (and
 //! [`analytic`] beside them) → [`sim`] → [`sample::Sample`]s → [`metrics`] and [`record`] →
 //! [`summary`]; [`runner`] does one run with its outputs, [`experiment`] many.

@@ -12,7 +12,7 @@ use crate::robot::LoadModel;
 #[serde(rename_all = "snake_case")]
 pub enum NormalForceSource {
     /// The paper's constant (Table 1: N_r = 98.1 N, in fact the whole robot's weight;
-    /// DESIGN.md item 7).
+    /// docs/design.md#item-7).
     Paper,
     /// The statics of the URDF (≈ 40 N per wheel for robots/twmr.urdf).
     Static,

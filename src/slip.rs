@@ -1,6 +1,6 @@
 //! What counts as slip: the slip ratio κ and the "is slipping" test, written once and used by
 //! the physics' measurement, the analytic models, the metrics and the recording alike
-//! (`DESIGN.md`, "Slip quantities").
+//! (`docs/design.md#slip-quantities`).
 
 /// Slip-ratio denominator floor ε (m/s), so that a wheel at rest has κ = 0.
 pub const SLIP_RATIO_EPSILON: f64 = 1e-3;

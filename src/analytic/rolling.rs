@@ -1,4 +1,4 @@
-//! The rolling (no-slip) model: paper eq. (17) corrected (DESIGN.md items 1–3), with the
+//! The rolling (no-slip) model: paper eq. (17) corrected (docs/design.md, items 1–3), with the
 //! wheels' inertia and the COM offset:
 //!
 //!   (m + 2I_w/R²) u̇ = (τ_R + τ_L)/R + m d r²

@@ -7,7 +7,7 @@ use crate::param::{self, ParamError};
 use crate::trajectory::{Reference, wrap_angle};
 
 /// Gains of Kanayama's law, eq. (27) (keys `controller.k1`, `k2`, `k3`). Defaults from
-/// DESIGN.md item 9: they converge in the corrected analytic closed loop on all three paths.
+/// docs/design.md#item-9: they converge in the corrected analytic closed loop on all three paths.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Gains {

@@ -1,5 +1,5 @@
 //! The torque limiter against wheel slip (paper sec. 3.3), in the paper's form and in two
-//! consistent forms (DESIGN.md item 4).
+//! consistent forms (docs/design.md#item-4).
 
 use serde::{Deserialize, Serialize};
 
@@ -151,7 +151,7 @@ mod tests {
 
     #[test]
     fn paper_limit_with_table_1_numbers_is_about_8_7_newton_metres() {
-        // DESIGN.md item 11: μ = 0.7, N = 98.1 N, m_w = 1 kg, R = 0.0635 m, I_wy = ½ m_w R².
+        // docs/design.md#item-11: μ = 0.7, N = 98.1 N, m_w = 1 kg, R = 0.0635 m, I_wy = ½ m_w R².
         let w = WheelParams {
             mass: 1.0,
             radius: 0.0635,

@@ -12,7 +12,7 @@ use crate::param::{self, ParamError};
 #[serde(rename_all = "snake_case")]
 pub enum VelocityLaw {
     /// The paper's law (sec. 3.2): computed torque with proportional feedback,
-    /// F₁ = m v̇_d + k_a E_v, τ₂ = I ω̇_d + k_b E_ω (DESIGN.md item 5: no sliding surface).
+    /// F₁ = m v̇_d + k_a E_v, τ₂ = I ω̇_d + k_b E_ω (docs/design.md#item-5: no sliding surface).
     Paper,
     /// A true sliding-mode law: surface s = E + λ∫E, switching gain with a boundary layer.
     Smc,
@@ -334,7 +334,7 @@ impl VelocityLoop {
     }
 }
 
-/// The torque split, eq. (30) corrected (DESIGN.md item 3) to agree with eq. (2)
+/// The torque split, eq. (30) corrected (docs/design.md#item-3) to agree with eq. (2)
 /// (v_R = v + aω): τ_R = (R/2)(F₁ + τ₂/a), τ_L = (R/2)(F₁ − τ₂/a). Then the wheels' forces sum
 /// to F₁ and their moment about Q is a(τ_R − τ_L)/R = τ₂.
 pub fn split_torque(plant: &Plant, force: f64, moment: f64) -> [f64; 2] {

@@ -12,7 +12,7 @@ pub const STICTION_SPEED: f64 = 1e-3;
 /// Slip speed of a wheel contact above which, with `physics.coulomb_sliding`, its sliding
 /// friction is applied by the simulator rather than solved by Rapier (m/s).
 ///
-/// NOTE: measured on this robot (DESIGN.md): at 2 cm/s the hand-off does not chatter; at
+/// NOTE: measured on this robot (docs/design.md#sliding-friction-fix): at 2 cm/s the hand-off does not chatter; at
 /// 5 mm/s one step's force can reverse the slip and it does.
 pub const SLIDE_SPEED: f64 = 0.02;
 
