@@ -6,11 +6,9 @@ use std::fmt;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use anyhow::Context;
-
 use crate::experiment::SweepRun;
 use crate::metrics::Metrics;
-use crate::output::PartialFile;
+use crate::output::write_output_file;
 use crate::physics::World;
 use crate::robot::RobotModel;
 use crate::runner::{RunOptions, run_scene};
@@ -193,16 +191,17 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
 /// Benchmarks every run of a plan (one after the other: timings need an idle machine) and
 /// writes one row per run to `path`: the varied values, each configuration's steps/s, the
 /// closed loop's real-time factor (simulated s per wall-clock s), and the run's figures of
-/// merit. `on_done` hears how many have finished.
+/// merit. `on_done` hears how many have finished. `path` is a file the user named: written as
+/// [`write_output_file`] writes (atomically, through a link, into a device), once every run is
+/// measured.
 pub fn bench_table(
     runs: &[SweepRun],
     repeat: usize,
     path: &std::path::Path,
     mut on_done: impl FnMut(usize),
 ) -> anyhow::Result<std::path::PathBuf> {
-    let file = PartialFile::new(path)?;
-    let mut w = csv::Writer::from_path(file.partial())
-        .with_context(|| format!("cannot create {}", file.partial().display()))?;
+    crate::output::output_target(path)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     for (k, run) in runs.iter().enumerate() {
         let model = crate::runner::load_robot(&run.scene)?;
         let report = bench(&run.scene, &model, repeat)?;
@@ -248,7 +247,8 @@ pub fn bench_table(
         w.write_record(&row)?;
         on_done(k + 1);
     }
-    w.flush()?;
-    drop(w);
-    file.commit()
+    let table = w
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.error()))?;
+    write_output_file(path, table)
 }

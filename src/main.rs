@@ -205,15 +205,34 @@ enum Command {
     },
 }
 
+/// The longest error printed, in characters: a value echoed whole somewhere (a 100 KB
+/// `--set`) is cut here at the latest.
+const ERROR_LINE_LIMIT: usize = 2000;
+
 fn main() -> ExitCode {
+    // A file-size limit (`ulimit -f`) must fail the write with EFBIG, as a full disk fails it
+    // with ENOSPC, instead of killing the process: the run then ends with its documented
+    // status (recording_failed) and its summary.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to "ignore", before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            // Bad input (scene, URDF, --set, --vary) exits 2, as clap does for bad arguments;
-            // a failure while running exits 1.
-            if e.downcast_ref::<BadInput>().is_some() {
+            let message = format!("{e:#}");
+            eprintln!(
+                "error: {}",
+                twmr_sim::input::shorten(&message, ERROR_LINE_LIMIT)
+            );
+            // Bad input (scene, URDF, --set, --vary, an output path) exits 2, as clap does
+            // for bad arguments, and so does a run refused because another process writes
+            // the same run in the same folder; a failure while running exits 1.
+            if e.downcast_ref::<BadInput>().is_some()
+                || e.downcast_ref::<twmr_sim::output::RunBusy>().is_some()
+            {
                 ExitCode::from(2)
             } else {
                 ExitCode::FAILURE
@@ -376,6 +395,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             csv,
         } => {
             if let Some(csv) = csv {
+                // Before minutes of measuring: a path that cannot take the table fails now.
+                input(twmr_sim::output::output_target(&csv))?;
                 let variations = parse_variations(&scene, &variations)?;
                 let out = csv.parent().unwrap_or(std::path::Path::new("."));
                 let spec = ExperimentSpec::quick(&scene, &overrides, variations);
@@ -447,6 +468,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     .map(|p| parse_point(p))
                     .collect::<anyhow::Result<Vec<_>>>(),
             )?;
+            input(twmr_sim::plot::PlotFormat::of(&out))?;
+            input(twmr_sim::output::output_target(&out))?;
             let spec = twmr_sim::plot::PlotSpec {
                 x,
                 y,
@@ -458,7 +481,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 points,
                 only: Vec::new(),
             };
-            twmr_sim::plot::plot_table(&table, &spec, &out)?;
+            twmr_sim::plot::plot_table_to_output_file(&table, &spec, &out)?;
             eprintln!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
@@ -476,16 +499,20 @@ fn parse_variations(scene: &std::path::Path, specs: &[String]) -> anyhow::Result
     )
 }
 
-/// `LABEL=X,Y` of `plot --point`.
+/// `LABEL=X,Y` of `plot --point`, X and Y finite numbers.
 fn parse_point(spec: &str) -> anyhow::Result<(String, f64, f64)> {
-    let bad = || anyhow::anyhow!("--point {spec}: expected LABEL=X,Y with numbers X and Y");
+    let shown = twmr_sim::input::shorten(spec, 80);
+    let bad = || anyhow::anyhow!("--point {shown}: expected LABEL=X,Y with finite numbers X and Y");
     let (label, xy) = spec.rsplit_once('=').ok_or_else(bad)?;
     let (x, y) = xy.split_once(',').ok_or_else(bad)?;
-    Ok((
-        label.to_string(),
-        x.trim().parse().map_err(|_| bad())?,
-        y.trim().parse().map_err(|_| bad())?,
-    ))
+    let number = |text: &str| {
+        text.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(bad)
+    };
+    Ok((label.to_string(), number(x)?, number(y)?))
 }
 
 /// A progress bar on stderr, drawn only on a terminal.

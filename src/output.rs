@@ -2,14 +2,35 @@
 //! run's results stay until the new ones replace them.
 //!
 //! Each output is written to a fresh temporary file in the output directory, created
-//! exclusively (`.NAME.XXXXXX.partial`: never an existing file or a planted symlink), and
+//! exclusively (`.NAME.PID.XXXXXX.partial`: never an existing file or a planted symlink), and
 //! renamed over `NAME` once finished; a temporary file that is never committed is removed when
-//! dropped. A run commits its files together ([`commit_run`]): the earlier summary goes first,
-//! the new summary last, so a summary on disk always vouches for the files beside it.
+//! dropped. A run commits its files together ([`commit_run`]) while it holds its name in the
+//! folder ([`RunLock`]): the earlier summary goes first, the new summary last, so a summary on
+//! disk always vouches for the files beside it.
+//!
+//! Two kinds of output path are told apart:
+//!
+//! - A file inside an output folder (`<out>/NAME.csv`, a sweep's `table.csv`): the name is the
+//!   program's own, so whatever stands there (an earlier result, a symbolic link planted by
+//!   someone sharing the folder) is replaced by the rename, never followed. Following a planted
+//!   link would let anyone who can write the folder redirect a run's writes to any file the
+//!   user may write; replacing it keeps every write inside the folder.
+//! - A file the user names (`twmr plot --out FILE`, `twmr bench --csv FILE`): see
+//!   [`write_output_file`]. The user chose that path, so a link there is the user's and is
+//!   written through, and a device is written into rather than replaced.
+//!
+//! The PID in a temporary file's name lets a later run remove what a killed run left behind
+//! ([`remove_dead_partials`]) without touching a live writer's files.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
+mod lock;
+mod target;
+
+pub use lock::{RunBusy, RunLock};
+pub use target::{OutputTarget, output_target, write_output_file};
 
 /// An output being written: its final path and the temporary file it is written to.
 #[derive(Debug)]
@@ -35,7 +56,7 @@ impl PartialFile {
         #[cfg(unix)]
         builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
         let temp = builder
-            .prefix(&format!(".{name}."))
+            .prefix(&format!(".{name}.{}.", std::process::id()))
             .suffix(".partial")
             .tempfile_in(dir)
             .with_context(|| format!("cannot create a temporary file for {}", path.display()))?;
@@ -72,6 +93,65 @@ pub fn write_atomically(path: &Path, contents: impl AsRef<[u8]>) -> anyhow::Resu
     std::fs::write(file.partial(), contents)
         .with_context(|| format!("cannot write {}", file.path().display()))?;
     file.commit()
+}
+
+/// The PID in the name of a temporary file of [`PartialFile`] (`.NAME.PID.XXXXXX.partial`),
+/// or `None` if `name` is not one.
+fn writer_of(name: &str) -> Option<i32> {
+    let stem = name.strip_prefix('.')?.strip_suffix(".partial")?;
+    let mut parts = stem.rsplitn(3, '.');
+    let random = parts.next()?;
+    let pid = parts.next()?;
+    parts.next().filter(|output| !output.is_empty())?;
+    if random.is_empty() || !random.chars().all(|c| c.is_ascii_alphanumeric()) {
+        return None;
+    }
+    // Digits only: `+12` or `-1` parse as numbers, and `kill(-1, 0)` asks about every process.
+    if pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse::<i32>().ok().filter(|p| *p > 0)
+}
+
+/// Whether no process `pid` exists (on this machine's PID namespace): `kill(pid, 0)` fails
+/// with ESRCH. A process of another user (EPERM) is alive.
+fn is_dead(pid: i32) -> bool {
+    #[cfg(unix)]
+    {
+        // SAFETY: signal 0 sends nothing; it only asks whether `pid` (> 0) exists.
+        let result = unsafe { libc::kill(pid, 0) };
+        result == -1 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        false
+    }
+}
+
+/// Removes the temporary files in `dir` that a dead process left (a run killed outright, a
+/// power cut): regular files named `.NAME.PID.XXXXXX.partial` whose PID is no running process.
+/// A live process's files, files of another form and anything that cannot be read are left
+/// alone. Returns the files removed.
+///
+/// NOTE: PIDs are those of this machine; a folder shared over the network with writers on
+/// other machines would see their live files as dead. Such writers are not supported.
+pub fn remove_dead_partials(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut removed = Vec::new();
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name.to_str().and_then(writer_of) else {
+            continue;
+        };
+        let regular = entry.file_type().is_ok_and(|t| t.is_file());
+        if regular && is_dead(pid) && std::fs::remove_file(entry.path()).is_ok() {
+            removed.push(entry.path());
+        }
+    }
+    removed
 }
 
 /// Removes `path` if it exists.
@@ -139,5 +219,36 @@ mod tests {
             assert_eq!(mode(&out), mode(&reference));
         }
         assert_eq!(std::fs::read_to_string(&out).unwrap(), "new");
+    }
+
+    #[test]
+    fn only_the_partial_files_of_dead_writers_are_removed() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let live = std::process::id();
+        let file = |name: String| {
+            let path = dir.path().join(name);
+            std::fs::write(&path, "x").unwrap();
+            path
+        };
+        let stale = file(format!(".circle.csv.{dead}.Ab3xYz.partial"));
+        let kept = [
+            file(format!(".circle.csv.{live}.Qw3rTy.partial")),
+            // The names of earlier versions (no PID) and look-alikes are not ours to judge.
+            file(".circle.csv.Ab3xYz.partial".into()),
+            file(format!(".circle.csv.-{dead}.Ab3xYz.partial")),
+            file(format!("circle.csv.{dead}.Ab3xYz.partial")),
+        ];
+        // A writer's temporary file as this process makes it is recognised as its own.
+        let mine = PartialFile::new(&dir.path().join("run.csv")).unwrap();
+        let name = mine.partial().file_name().unwrap().to_str().unwrap();
+        assert_eq!(writer_of(name), Some(live as i32), "{name}");
+        assert_eq!(remove_dead_partials(dir.path()), vec![stale.clone()]);
+        assert!(!stale.exists());
+        for k in kept.iter().chain([&mine.partial().to_path_buf()]) {
+            assert!(k.exists(), "{} removed", k.display());
+        }
     }
 }

@@ -34,6 +34,18 @@ impl ParamError {
     }
 }
 
+/// `v` as an error shows it: as Rust writes it for everyday numbers, in scientific notation
+/// where that is shorter (`1e300` rather than 301 digits).
+pub fn shown(v: f64) -> String {
+    let plain = v.to_string();
+    let scientific = format!("{v:e}");
+    if plain.len() > 20 && scientific.len() < plain.len() {
+        scientific
+    } else {
+        plain
+    }
+}
+
 /// `v` is finite and > 0; `unit` is shown in the message, e.g. `"(m/s)"`.
 pub fn positive(key: &str, v: f64, unit: &str) -> Result<(), ParamError> {
     if v.is_finite() && v > 0.0 {
@@ -41,7 +53,7 @@ pub fn positive(key: &str, v: f64, unit: &str) -> Result<(), ParamError> {
     } else {
         Err(ParamError::new(
             key,
-            format!("got {v}, expected a finite number > 0 {unit}"),
+            format!("got {}, expected a finite number > 0 {unit}", shown(v)),
         ))
     }
 }
@@ -53,7 +65,7 @@ pub fn non_negative(key: &str, v: f64, unit: &str) -> Result<(), ParamError> {
     } else {
         Err(ParamError::new(
             key,
-            format!("got {v}, expected a finite number ≥ 0 {unit}"),
+            format!("got {}, expected a finite number ≥ 0 {unit}", shown(v)),
         ))
     }
 }
@@ -65,7 +77,7 @@ pub fn finite(key: &str, v: f64) -> Result<(), ParamError> {
     } else {
         Err(ParamError::new(
             key,
-            format!("got {v}, expected a finite number"),
+            format!("got {}, expected a finite number", shown(v)),
         ))
     }
 }

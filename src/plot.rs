@@ -2,11 +2,47 @@
 //! line per value of a third column, written as SVG or PNG (plotters; the PNG's text in the
 //! DejaVu Sans font compiled in, so no system fonts or libraries are needed).
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
 use plotters::prelude::*;
+
+mod range;
+mod table;
+
+pub use range::{LARGEST, LARGEST_ON_LOG, SMALLEST_ON_LOG};
+pub use table::{plot_table, plot_table_to_output_file};
+
+use range::{axis_range, bounds, plottable, why_not_plottable};
+
+/// The image format of a plot file, from its extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlotFormat {
+    /// `.svg`, or no extension (`/dev/stdout`).
+    Svg,
+    /// `.png`.
+    Png,
+}
+
+impl PlotFormat {
+    /// The format of `out`: `.svg` (or none) or `.png`, in any case; another extension is
+    /// refused rather than given SVG bytes under a misleading name.
+    pub fn of(out: &Path) -> anyhow::Result<PlotFormat> {
+        match out
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        {
+            None => Ok(PlotFormat::Svg),
+            Some(e) if e == "svg" => Ok(PlotFormat::Svg),
+            Some(e) if e == "png" => Ok(PlotFormat::Png),
+            Some(e) => anyhow::bail!(
+                "{}: cannot write a plot as .{}, expected a file ending in .svg or .png",
+                out.display(),
+                crate::input::shorten(&e, 20)
+            ),
+        }
+    }
+}
 
 /// What to plot from a table.
 #[derive(Debug, Clone)]
@@ -42,62 +78,16 @@ pub struct Series {
     pub dots_only: bool,
 }
 
-/// The index of column `name` in `header`: an exact match, or the header's name before its
-/// ` [unit]`.
-fn column(header: &csv::StringRecord, name: &str, file: &Path) -> anyhow::Result<usize> {
-    header
-        .iter()
-        .position(|h| h == name || h.split(" [").next() == Some(name))
-        .with_context(|| {
-            format!(
-                "{}: no column `{name}`; columns: {}",
-                file.display(),
-                header.iter().collect::<Vec<_>>().join(", ")
-            )
-        })
-}
-
-/// The header of column `index` (with its unit), for an axis label: a metric's header carries
-/// its unit; a varied scene key gets the unit of that key.
-fn header_of(header: &csv::StringRecord, index: usize) -> String {
-    let h = header.get(index).unwrap_or("");
-    match scene_key_unit(h) {
-        Some(unit) if !h.contains(" [") => format!("{h} [{unit}]"),
-        _ => h.to_string(),
-    }
-}
-
-/// The unit of a dotted scene key, for the keys one sweeps over.
-fn scene_key_unit(key: &str) -> Option<&'static str> {
-    let last = key.rsplit('.').next().unwrap_or(key);
-    Some(match last {
-        "dt" | "duration" | "step_time" | "fopid_memory" => "s",
-        "mu" | "mu_kinetic" | "mu_static" | "mu_from" | "mu_to" | "substeps" | "margin" => "1",
-        "v_max" | "speed" | "speed_after" | "v" => "m/s",
-        "a_max" => "m/s²",
-        "omega_max" | "omega" => "rad/s",
-        "alpha_max" => "rad/s²",
-        "angle_deg" | "uphill_heading_deg" => "°",
-        "radius" | "half_size" => "m",
-        "rate" => "Hz",
-        "gravity" => "m/s²",
-        _ => return None,
-    })
-}
-
-/// Draws a plot with `draw(root, scale)` and writes it to `out`: SVG of `size`, or, if `out`
-/// ends in `.png`, a PNG of twice that size with text and lines scaled by 2, so that it is
-/// sharp at README width. (A macro: the drawing is generic over the backend.)
-macro_rules! write_plot {
-    ($out:expr, $size:expr, |$root:ident, $scale:ident| $draw:expr) => {{
+/// Draws a plot with `draw(root, scale)` and returns its bytes in `format`: SVG of `size`,
+/// or a PNG of twice that size with text and lines scaled by 2, so that it is sharp at README
+/// width; `out` names it in errors. (A macro: the drawing is generic over the backend.)
+macro_rules! render_plot {
+    ($out:expr, $format:expr, $size:expr, |$root:ident, $scale:ident| $draw:expr) => {{
         let out: &Path = $out;
         let (w, h): (u32, u32) = $size;
         // Text is measured with the font for SVG too.
         register_font();
-        let bytes = if out
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
-        {
+        let bytes = if $format == PlotFormat::Png {
             let (w, h) = (2 * w, 2 * h);
             let mut pixels = vec![0u8; (w * h * 3) as usize];
             {
@@ -115,8 +105,7 @@ macro_rules! write_plot {
             }
             svg.into_bytes()
         };
-        crate::output::write_atomically(out, bytes)?;
-        Ok(())
+        anyhow::Ok(bytes)
     }};
 }
 
@@ -130,78 +119,6 @@ fn encode_png(out: &Path, w: u32, h: u32, pixels: Vec<u8>) -> anyhow::Result<Vec
     Ok(encoded.into_inner())
 }
 
-/// Reads `table` and plots `spec` to `out` (SVG, or PNG if `out` ends in `.png`).
-pub fn plot_table(table: &Path, spec: &PlotSpec, out: &Path) -> anyhow::Result<()> {
-    let mut reader = csv::Reader::from_path(table)
-        .with_context(|| format!("cannot read {}", table.display()))?;
-    let header = reader.headers()?.clone();
-    let (xi, yi) = (
-        column(&header, &spec.x, table)?,
-        column(&header, &spec.y, table)?,
-    );
-    let si = spec
-        .series
-        .as_ref()
-        .map(|s| column(&header, s, table))
-        .transpose()?;
-    let only = spec
-        .only
-        .iter()
-        .map(|(c, v)| Ok((column(&header, c, table)?, v.as_str())))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for (row, record) in reader.records().enumerate() {
-        let record = record.with_context(|| format!("{}: row {}", table.display(), row + 2))?;
-        if only.iter().any(|(i, v)| record.get(*i) != Some(*v)) {
-            continue;
-        }
-        let value = |i: usize| record.get(i).and_then(|v| v.parse::<f64>().ok());
-        let (Some(x), Some(y)) = (value(xi), value(yi)) else {
-            continue;
-        };
-        let y = if spec.abs_y { y.abs() } else { y };
-        if !(x.is_finite() && y.is_finite()) || (spec.log_x && x <= 0.0) || (spec.log_y && y <= 0.0)
-        {
-            continue;
-        }
-        let label = si
-            .and_then(|i| record.get(i))
-            .map(|v| format!("{} = {v}", header.get(si.unwrap_or(0)).unwrap_or("")))
-            .unwrap_or_default();
-        lines.entry(label).or_default().push((x, y));
-    }
-    let series: Vec<Series> = lines
-        .into_iter()
-        .map(|(label, mut points)| {
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series {
-                label,
-                points,
-                dots_only: false,
-            }
-        })
-        .collect();
-    let y_label = if spec.abs_y {
-        format!("|{}|", header_of(&header, yi))
-    } else {
-        header_of(&header, yi)
-    };
-    let title = if spec.title.is_empty() {
-        format!("{y_label} against {}", header_of(&header, xi))
-    } else {
-        spec.title.clone()
-    };
-    line_plot(
-        out,
-        &title,
-        &header_of(&header, xi),
-        &y_label,
-        (spec.log_x, spec.log_y),
-        &series,
-        &spec.points,
-    )
-}
-
 /// The font of every plot's text, registered once for the PNG backend.
 fn register_font() {
     static REGISTERED: std::sync::Once = std::sync::Once::new();
@@ -212,8 +129,11 @@ fn register_font() {
     });
 }
 
-/// Draws `series` (one line each, with markers) and labelled `points` to `out`: SVG, or PNG if
-/// `out` ends in `.png` (written atomically either way).
+/// Draws `series` (one line each, with markers) and labelled `points` to `out`, a file of an
+/// output folder, written atomically: SVG, or PNG if `out` ends in `.png` (see
+/// [`PlotFormat::of`]). Series points that cannot be drawn (non-finite, beyond ±[`LARGEST`],
+/// not positive on a logarithmic axis) are left out; such a labelled point is an error naming
+/// it.
 pub fn line_plot(
     out: &Path,
     title: &str,
@@ -223,8 +143,46 @@ pub fn line_plot(
     series: &[Series],
     points: &[(String, f64, f64)],
 ) -> anyhow::Result<()> {
-    write_plot!(out, (800, 500), |root, scale| draw_plot(
-        root, scale, out, title, x_label, y_label, log, series, points
+    let format = PlotFormat::of(out)?;
+    let bytes = render_line_plot(out, format, title, x_label, y_label, log, series, points)?;
+    crate::output::write_atomically(out, bytes)?;
+    Ok(())
+}
+
+/// The bytes of [`line_plot`]'s plot in `format`; `out` names it in errors.
+#[allow(clippy::too_many_arguments)]
+fn render_line_plot(
+    out: &Path,
+    format: PlotFormat,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    log: (bool, bool),
+    series: &[Series],
+    points: &[(String, f64, f64)],
+) -> anyhow::Result<Vec<u8>> {
+    for (label, x, y) in points {
+        for (axis, v, on_log) in [("x", *x, log.0), ("y", *y, log.1)] {
+            if let Some(why) = why_not_plottable(v, on_log) {
+                anyhow::bail!(
+                    "{}: point `{}`: {axis}: {why}",
+                    out.display(),
+                    crate::input::shorten(label, 80)
+                );
+            }
+        }
+    }
+    let series: Vec<Series> = series
+        .iter()
+        .map(|s| Series {
+            points: (s.points.iter().copied())
+                .filter(|p| plottable(p.0, log.0) && plottable(p.1, log.1))
+                .collect(),
+            ..s.clone()
+        })
+        .collect();
+    render_plot!(out, format, (800, 500), |root, scale| draw_plot(
+        root, scale, out, title, x_label, y_label, log, &series, points
     ))
 }
 
@@ -247,30 +205,24 @@ fn draw_plot<DB: DrawingBackend>(
         .chain(points.iter().map(|p| (p.1, p.2)))
         .collect();
     anyhow::ensure!(!all.is_empty(), "nothing to plot for {}", out.display());
-    let (mut x0, mut x1) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.0), b.max(p.0))
-        });
-    let (mut y0, mut y1) = all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.1), b.max(p.1))
-        });
-    if log_x {
-        anyhow::ensure!(x0 > 0.0, "a logarithmic x axis needs x > 0 (got {x0})");
-        (x0, x1) = (x0 / 1.3, x1 * 1.3);
-    } else {
-        let pad = ((x1 - x0) * 0.05).max(1e-12);
-        (x0, x1) = (x0 - pad, x1 + pad);
-    }
-    if log_y {
-        anyhow::ensure!(y0 > 0.0, "a logarithmic y axis needs y > 0 (got {y0})");
-        (y0, y1) = (y0 / 1.5, y1 * 1.5);
-    } else {
-        let pad = ((y1 - y0) * 0.08).max(y1.abs() * 0.05).max(1e-12);
-        (y0, y1) = (if y0 >= 0.0 { 0.0 } else { y0 - pad }, y1 + pad);
-    }
+    // Every point is plottable (checked by the caller): the ranges are finite and not empty.
+    let x = axis_range(
+        bounds(all.iter().map(|p| p.0)),
+        log_x,
+        1.3,
+        0.05,
+        0.0,
+        false,
+    );
+    let y = axis_range(
+        bounds(all.iter().map(|p| p.1)),
+        log_y,
+        1.5,
+        0.08,
+        0.05,
+        true,
+    );
+    let ((x0, x1), (y0, y1)) = ((x.start, x.end), (y.start, y.end));
 
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| ("sans-serif", size * scale);
@@ -388,7 +340,8 @@ pub fn category_plot(
     series: &[Series],
 ) -> anyhow::Result<()> {
     let height = 140 + 40 * categories.len() as u32;
-    write_plot!(out, (800, height), |root, scale| draw_categories(
+    let format = PlotFormat::of(out)?;
+    let bytes = render_plot!(out, format, (800, height), |root, scale| draw_categories(
         root,
         scale,
         out,
@@ -396,7 +349,9 @@ pub fn category_plot(
         categories,
         value_label,
         series
-    ))
+    ))?;
+    crate::output::write_atomically(out, bytes)?;
+    Ok(())
 }
 
 fn draw_categories<DB: DrawingBackend>(
@@ -411,12 +366,12 @@ fn draw_categories<DB: DrawingBackend>(
     let values: Vec<f64> = series
         .iter()
         .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite())
+        .filter(|v| plottable(*v, false))
         .collect();
     anyhow::ensure!(!values.is_empty(), "nothing to plot for {}", out.display());
-    let top = values.iter().fold(f64::NEG_INFINITY, |a, v| a.max(*v));
-    let low = values.iter().fold(f64::INFINITY, |a, v| a.min(*v)).min(0.0);
-    let x1 = top + (top - low).max(1e-12) * 0.08;
+    let (low, top) = bounds(values.iter().copied());
+    let low = low.min(0.0);
+    let x1 = axis_range((low, top), false, 1.0, 0.08, 0.0, true).end;
     let n = categories.len();
     let px = |v: f64| (v * scale).round() as u32;
     let font = |size: f64| ("sans-serif", size * scale);
@@ -456,9 +411,14 @@ fn draw_categories<DB: DrawingBackend>(
         let color = palette[k % palette.len()];
         let offset = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 0.15;
         chart
-            .draw_series(s.points.iter().map(|&(c, v)| {
-                Circle::new((v, n as f64 + 1.0 - c + offset), px(5.0), color.filled())
-            }))
+            .draw_series(
+                s.points
+                    .iter()
+                    .filter(|p| plottable(p.1, false))
+                    .map(|&(c, v)| {
+                        Circle::new((v, n as f64 + 1.0 - c + offset), px(5.0), color.filled())
+                    }),
+            )
             .map_err(draw)?
             .label(s.label.clone())
             .legend(move |(x, y)| Circle::new((x + px(10.0) as i32, y), px(5.0), color.filled()));

@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context;
 
 use crate::metrics::{Metrics, SlipComparison};
-use crate::output::{PartialFile, commit_run};
+use crate::output::{PartialFile, RunLock, commit_run, remove_dead_partials};
 use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
@@ -271,6 +271,10 @@ pub fn run_scene(
             options.out_dir.display()
         )
     })?;
+    // One writer of this run's files at a time, from the first output to the commit; what
+    // killed writers left is cleared first.
+    let _name_held = RunLock::acquire(&options.out_dir, &scene.name)?;
+    remove_dead_partials(&options.out_dir);
     let paths = OutputPaths::new(&options.out_dir, scene);
     // Every output is written to a temporary file and committed with the others at the end
     // (`output::commit_run`): an earlier run's results stay until this run's are complete,

@@ -14,6 +14,7 @@ use crate::analytic::AnalyticParams;
 use crate::control::ControllerParams;
 use crate::control::limiter::LimiterParams;
 use crate::initial::InitialState;
+use crate::input::shorten;
 use crate::param::{self, ParamError};
 use crate::physics::PhysicsParams;
 use crate::record::RecordParams;
@@ -21,9 +22,16 @@ use crate::robot::RobotSpec;
 use crate::surface::GroundSpec;
 use crate::trajectory::TrajectorySpec;
 
-/// A scene error: always names the file, and the key where one is at fault.
+/// A scene error: always names the file, and the key where one is at fault. A key is shown
+/// cut to [`SHOWN_KEY`] characters, the message to [`SHOWN_MESSAGE`]: the error stays a
+/// readable line whatever was typed.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: {}{message}", file.display(), key.as_ref().map(|k| format!("{k}: ")).unwrap_or_default())]
+#[error(
+    "{}: {}{}",
+    file.display(),
+    key.as_ref().map(|k| format!("{}: ", shorten(k, SHOWN_KEY))).unwrap_or_default(),
+    shorten(message, SHOWN_MESSAGE)
+)]
 pub struct SceneError {
     /// The scene file.
     pub file: PathBuf,
@@ -32,6 +40,13 @@ pub struct SceneError {
     /// What is wrong and what was expected.
     pub message: String,
 }
+
+/// The longest key shown in an error, in characters.
+const SHOWN_KEY: usize = 80;
+/// The longest message shown in an error, in characters (a list of expected keys fits).
+const SHOWN_MESSAGE: usize = 1500;
+/// The longest value echoed in an error, in characters.
+const SHOWN_VALUE: usize = 80;
 
 impl SceneError {
     fn at(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
@@ -139,7 +154,7 @@ impl Scene {
         for o in overrides {
             apply_override(&mut table, o).map_err(|e| SceneError {
                 file: path.to_path_buf(),
-                key: Some(o.split('=').next().unwrap_or("").trim().to_string()),
+                key: Some(shorten(o.split('=').next().unwrap_or("").trim(), SHOWN_KEY)),
                 message: e.to_string(),
             })?;
         }
@@ -161,7 +176,7 @@ impl Scene {
                 SceneError {
                     file: path.to_path_buf(),
                     key: (key != ".").then_some(key),
-                    message: e.inner().message().to_string(),
+                    message: with_values_cut(e.inner().message(), overrides),
                 }
             })?;
         scene.file = path.to_path_buf();
@@ -197,7 +212,10 @@ impl Scene {
             return Err(SceneError::at(
                 file,
                 "duration",
-                format!("got {}, expected at most 1e6 s", self.duration),
+                format!(
+                    "got {}, expected at most 1e6 s",
+                    param::shown(self.duration)
+                ),
             ));
         }
         let tables: [(&str, Result<(), ParamError>); 9] = [
@@ -220,7 +238,9 @@ impl Scene {
                 "initial",
                 format!(
                     "got ({}, {}) m, expected a start on the ground (|x|, |y| ≤ ground.half_size = {} m)",
-                    self.initial.x, self.initial.y, self.ground.half_size
+                    param::shown(self.initial.x),
+                    param::shown(self.initial.y),
+                    param::shown(self.ground.half_size)
                 ),
             ));
         }
@@ -237,7 +257,9 @@ impl Scene {
                         file,
                         key,
                         format!(
-                            "got {rate} Hz, expected the physics rate {physics_rate} Hz divided by a whole number"
+                            "got {} Hz, expected the physics rate {} Hz divided by a whole number",
+                            param::shown(rate),
+                            param::shown(physics_rate)
                         ),
                     ));
                 }
@@ -273,14 +295,26 @@ impl Scene {
     }
 }
 
+/// `message` with every long key or value of `overrides` it echoes (serde's "invalid type:
+/// string \"…\"", "unknown field `…`") cut to [`SHOWN_VALUE`] characters.
+fn with_values_cut(message: &str, overrides: &[String]) -> String {
+    let mut message = message.to_string();
+    for part in overrides.iter().flat_map(|o| o.splitn(2, '=')) {
+        let part = part.trim();
+        if part.chars().count() > SHOWN_VALUE && message.contains(part) {
+            message = message.replace(part, &shorten(part, SHOWN_VALUE));
+        }
+    }
+    message
+}
+
 /// Applies one `key=value` override to the scene table. The value is read as a TOML value
 /// (`0.2`, `true`, `"paper"`, `[1, 2]`); if it does not parse as one it is taken as a string.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), OverrideError> {
-    let not_key_value = || OverrideError::NotKeyValue(assignment.escape_debug().to_string());
+    let shown = || shorten(&assignment.escape_debug().to_string(), SHOWN_VALUE);
+    let not_key_value = || OverrideError::NotKeyValue(shown());
     if assignment.contains(|c: char| c.is_control()) {
-        return Err(OverrideError::ControlCharacter(
-            assignment.escape_debug().to_string(),
-        ));
+        return Err(OverrideError::ControlCharacter(shown()));
     }
     let (key, value) = assignment.split_once('=').ok_or_else(not_key_value)?;
     let key = key.trim();
@@ -306,8 +340,8 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), O
             toml::Value::Table(t) => t,
             _ => {
                 return Err(OverrideError::NotATable {
-                    table: parts[..=i].join("."),
-                    key: key.to_string(),
+                    table: shorten(&parts[..=i].join("."), SHOWN_VALUE),
+                    key: shorten(key, SHOWN_VALUE),
                 });
             }
         };

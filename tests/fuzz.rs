@@ -131,3 +131,103 @@ fn an_override_with_a_newline_is_one_line_error() {
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(e.contains("control characters"), "{e}");
 }
+
+/// Numbers a plot may meet: the extremes of f64 and ordinary values, as a table writes them.
+fn plot_number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>().prop_map(|v| v.to_string()),
+        (-1e3f64..1e3).prop_map(|v| v.to_string()),
+        prop::sample::select(vec![
+            "nan",
+            "inf",
+            "-inf",
+            "1.7976931348623157e308",
+            "-1.7976931348623157e308",
+            "1e308",
+            "1e300",
+            "-1e300",
+            "1e-300",
+            "5e-324",
+            "-5e-324",
+            "0",
+            "-0",
+            "1e-310",
+            "",
+        ])
+        .prop_map(str::to_string),
+    ]
+}
+
+/// A table `x,y,s` of such numbers, or bytes from anywhere.
+fn plot_table_bytes() -> impl Strategy<Value = Vec<u8>> {
+    prop_oneof![
+        3 => prop::collection::vec((plot_number(), plot_number(), 0u8..3), 0..12).prop_map(|rows| {
+            let mut text = String::from("x [m],y [1],s\n");
+            for (x, y, s) in rows {
+                text.push_str(&format!("{x},{y},{s}\n"));
+            }
+            text.into_bytes()
+        }),
+        1 => prop::collection::vec(any::<u8>(), 0..300),
+    ]
+}
+
+/// Plots `spec` from `table` to `out` on a thread, bounded: a spin in the tick loop fails the
+/// case instead of hanging the suite.
+fn plot_bounded(
+    table: std::path::PathBuf,
+    spec: twmr_sim::plot::PlotSpec,
+    out: std::path::PathBuf,
+) -> Result<(), String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ =
+            tx.send(twmr_sim::plot::plot_table(&table, &spec, &out).map_err(|e| format!("{e:#}")));
+    });
+    rx.recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the plot ended within 30 s (a panic is shown above; no answer is a hang)")
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    #[test]
+    fn plots_of_any_table_and_points_end_in_a_plot_or_a_one_line_error(
+        bytes in plot_table_bytes(),
+        points in prop::collection::vec((plot_number(), plot_number()), 0..3),
+        log_x in any::<bool>(),
+        log_y in any::<bool>(),
+        abs_y in any::<bool>(),
+        series in any::<bool>(),
+        png in prop::bool::weighted(0.15),
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let table = dir.path().join("t.csv");
+        std::fs::write(&table, &bytes).unwrap();
+        // As `twmr plot --point` reads them: numbers that parse, and only finite ones.
+        let points: Vec<(String, f64, f64)> = points
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (x, y))| Some((format!("p{k}"), x.parse().ok()?, y.parse().ok()?)))
+            .collect();
+        let spec = twmr_sim::plot::PlotSpec {
+            x: "x".into(),
+            y: "y".into(),
+            series: series.then(|| "s".to_string()),
+            log_x,
+            log_y,
+            abs_y,
+            title: String::new(),
+            points,
+            only: Vec::new(),
+        };
+        let out = dir.path().join(if png { "p.png" } else { "p.svg" });
+        match plot_bounded(table, spec, out.clone()) {
+            Ok(()) => prop_assert!(std::fs::metadata(&out).unwrap().len() > 100),
+            Err(e) => {
+                prop_assert_eq!(e.lines().count(), 1, "{}", e);
+                prop_assert!(!out.exists());
+            }
+        }
+    }
+}
