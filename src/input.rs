@@ -177,13 +177,25 @@ mod tests {
         #[cfg(unix)]
         {
             let e = read_document(Path::new("/dev/zero")).unwrap_err();
-            assert!(matches!(e, InputError::NotAFile { kind: "a device", .. }), "{e}");
+            assert!(
+                matches!(
+                    e,
+                    InputError::NotAFile {
+                        kind: "a device",
+                        ..
+                    }
+                ),
+                "{e}"
+            );
             let fifo = dir.path().join("fifo");
             let status = std::process::Command::new("mkfifo").arg(&fifo).status();
             if status.is_ok_and(|s| s.success()) {
                 // Would block for ever in a plain open.
                 let e = read_document(&fifo).unwrap_err();
-                assert!(matches!(e, InputError::NotAFile { kind: "a FIFO", .. }), "{e}");
+                assert!(
+                    matches!(e, InputError::NotAFile { kind: "a FIFO", .. }),
+                    "{e}"
+                );
             }
         }
         std::fs::write(&file, [0xff, 0xfe]).unwrap();
@@ -195,7 +207,9 @@ mod tests {
 
     #[test]
     fn names_that_leave_their_folder_or_hide_are_refused() {
-        for bad in ["", ".", "..", "../x", "/etc", "a/b", "a\\b", ".hidden", "a\nb"] {
+        for bad in [
+            "", ".", "..", "../x", "/etc", "a/b", "a\\b", ".hidden", "a\nb",
+        ] {
             assert!(check_file_name(bad, 200).is_err(), "{bad:?} accepted");
         }
         assert!(check_file_name(&"x".repeat(201), 200).is_err());

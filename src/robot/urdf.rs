@@ -21,8 +21,7 @@ impl RobotModel {
             path: urdf_path.to_path_buf(),
             problem: UrdfProblem::Read(message),
         };
-        let text =
-            crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
+        let text = crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
         let depth = xml_depth(&text);
         if depth > MAX_XML_DEPTH {
             return Err(read_error(format!(
