@@ -158,6 +158,13 @@ impl Scene {
                         inner.message,
                     );
                 }
+                if key == "trajectory"
+                    && let Some(toml::Value::Table(t)) = table.get("trajectory")
+                    && let Some(inner) = crate::trajectory::TrajectorySpec::locate_error(t)
+                {
+                    let inner = inner.within("trajectory");
+                    return SceneError::at(path, inner.key, inner.message);
+                }
                 SceneError {
                     file: path.to_path_buf(),
                     key: (key != ".").then_some(key),

@@ -62,6 +62,38 @@ pub enum TrajectorySpec {
 }
 
 impl TrajectorySpec {
+    /// The key of `[trajectory]` (its table) that does not deserialize, with its value and
+    /// what was expected: serde reports an error inside a tagged enum at the table only
+    /// (`invalid length 1, expected an array of length 2`), without the key.
+    pub fn locate_error(table: &toml::Table) -> Option<ParamError> {
+        let pairs: &[(&str, &str)] = match table.get("type").and_then(|t| t.as_str())? {
+            "circle" => &[("center", "[x, y] (m)")],
+            "lissajous" => &[
+                ("center", "[x, y] (m)"),
+                ("amplitude", "[ax, ay] (m)"),
+                ("omega", "[ωx, ωy] (rad/s)"),
+            ],
+            "line" => &[("start", "[x, y] (m)")],
+            _ => return None,
+        };
+        pairs.iter().find_map(|&(key, meaning)| {
+            let value = table.get(key)?;
+            let pair = value
+                .as_array()
+                .is_some_and(|a| a.len() == 2 && a.iter().all(|v| v.is_float() || v.is_integer()));
+            (!pair).then(|| {
+                ParamError::new(
+                    key,
+                    format!(
+                        "got {}, expected two numbers {}",
+                        crate::input::shorten(&value.to_string(), 80),
+                        meaning
+                    ),
+                )
+            })
+        })
+    }
+
     /// Checks the values; keys relative to `[trajectory]`.
     pub fn validate(&self) -> Result<(), ParamError> {
         use param::{finite, non_negative, positive};
@@ -289,6 +321,40 @@ pub fn wrap_angle(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pair_of_the_wrong_length_names_its_key_value_and_expectation() {
+        let scene = |trajectory: &str| {
+            crate::scene::Scene::from_str_with_overrides(
+                &format!("duration = 1.0\n[trajectory]\n{trajectory}\n"),
+                std::path::Path::new("s.toml"),
+                &[],
+            )
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+        };
+        for (trajectory, must) in [
+            (
+                "type = \"lissajous\"\ncenter = [0.0, 0.0]\namplitude = [1.0]\nomega = [0.1, 0.2]",
+                "s.toml: trajectory.amplitude: got [1.0], expected two numbers [ax, ay] (m)",
+            ),
+            (
+                "type = \"lissajous\"\ncenter = [0.0, 0.0]\namplitude = [1.0, 2.0]\nomega = [0.1, 0.2, 0.3]",
+                "trajectory.omega: got [0.1, 0.2, 0.3], expected two numbers [ωx, ωy] (rad/s)",
+            ),
+            (
+                "type = \"circle\"\ncenter = 5\nradius = 1.0\nomega = 0.1",
+                "trajectory.center: got 5, expected two numbers [x, y] (m)",
+            ),
+        ] {
+            let e = scene(trajectory).unwrap_err();
+            assert!(e.contains(must), "{e}");
+        }
+        assert!(
+            scene("type = \"lissajous\"\ncenter = [0.0, 0.0]\namplitude = [1.0, 2.0]\nomega = [0.1, 0.2]")
+                .is_ok()
+        );
+    }
 
     fn check_derivatives(spec: TrajectorySpec) {
         let traj = Trajectory::new(&spec);
