@@ -75,8 +75,10 @@ enum Command {
     Compare(RunArgs),
     /// Run a sweep: a scene over every combination of varied values (--vary), or an experiment
     /// file (scenes/sweeps/*.toml), in parallel. Writes <out>/<name>.sweep/: table.csv, each
-    /// run's files, sweep.json, and the file's plots and table.md. Resumes: runs whose summary
-    /// is there for the same scene are kept. `twmr sweep merge DIR...` joins shards.
+    /// run's files, sweep.json, and the file's plots and table.md. Resumes: runs whose results
+    /// are there for the same inputs (scene, URDF and mesh content) are kept. A run that fails
+    /// is a row with its error, and the sweep exits 1 once the table is written.
+    /// `twmr sweep merge DIR...` joins shards.
     #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Sweep {
         #[command(subcommand)]
@@ -308,6 +310,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             let mine = (0..sweep.runs.len())
                 .filter(|&i| shard.is_none_or(|s| s.has(i)))
                 .count();
+            if !force {
+                for note in sweep.changes_since_last_run() {
+                    eprintln!("note: {note}");
+                }
+            }
             let interrupt = interrupt_on_ctrl_c()?;
             let bar = progress_bar(mine, "{prefix} [{bar:30}] {pos}/{len} runs");
             bar.set_prefix(sweep.plan.name.clone());
@@ -338,6 +345,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 .filter(|o| matches!(o, Outcome::Kept(_)))
                 .count();
             let finished = outcomes.iter().filter(|o| o.done()).count();
+            let failed: Vec<(&str, &str)> = outcomes
+                .iter()
+                .zip(&sweep.plan.runs)
+                .filter_map(|(o, r)| match o {
+                    Outcome::Failed(e) => Some((r.name.as_str(), e.as_str())),
+                    _ => None,
+                })
+                .collect();
             for f in &written {
                 eprintln!("wrote {}", f.display());
             }
@@ -350,11 +365,21 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     String::new()
                 }
             );
-            if finished < mine {
+            if finished + failed.len() < mine {
                 eprintln!(
                     "interrupted: {finished} of {mine} runs completed; the others are marked interrupted or not_started in the table, and running the sweep again resumes them"
                 );
                 return Ok(ExitCode::from(130));
+            }
+            if !failed.is_empty() {
+                for (name, error) in failed.iter().take(10) {
+                    eprintln!("error: run {name}: {error}");
+                }
+                eprintln!(
+                    "error: {} of {mine} runs failed (status failed, and their error, in the table); the others completed",
+                    failed.len()
+                );
+                return Ok(ExitCode::FAILURE);
             }
             let unrecorded = outcomes
                 .iter()

@@ -4,14 +4,23 @@
 //!
 //! Each run is the same deterministic [`run_scene`] the CLI's `run` does, on its own thread:
 //! a run's outputs are bit-identical to `twmr run` with the same overrides. A sweep resumes:
-//! a run whose summary is on disk for the same resolved scene is not run again. A sweep
-//! shards: `--shard I/N` runs every N-th run, and [`merge`] joins the shards' folders into
-//! the table an unsharded sweep gives.
+//! a run whose record and summary are on disk for the same inputs (the resolved scene and the
+//! content of its robot's URDF and meshes, whatever their paths' spelling, [`fingerprint`]) is
+//! not run again. A run that cannot run is a row of the table with its error; the others go
+//! on. A sweep shards: `--shard I/N` runs every N-th run, and [`merge`] joins the shards'
+//! folders into the table an unsharded sweep gives, if they are of one plan.
 
+pub mod fingerprint;
+mod merge;
+mod names;
+mod record;
 pub(crate) mod spec;
 mod table;
+mod variation;
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use anyhow::Context;
@@ -19,15 +28,24 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::output::write_atomically;
-use crate::runner::{OutputPaths, RunOptions, load_robot, run_scene};
+use crate::robot::RobotModel;
+use crate::runner::{RunOptions, load_robot};
 use crate::scene::Scene;
+use fingerprint::{describe_differences, run_fingerprint, scene_without_paths};
+pub use merge::merge;
+use names::{check_distinct_names, name_part, unquoted};
+use record::{kept_result, run_one};
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
-pub use table::{markdown_table, result_of, significant, write_table};
+pub use table::{check_metrics, markdown_table, result_of, significant, write_table};
 
 /// Most runs a sweep may plan.
 pub const MAX_RUNS: usize = 100_000;
 
-/// One run of a sweep: its overrides and its scene.
+/// A robot as a sweep's runs share it, loaded once per distinct `[robot]` table: the model
+/// and its [`fingerprint::robot_fingerprint`], or why it could not be loaded.
+pub type SharedRobot = Arc<Result<(RobotModel, String), String>>;
+
+/// One run of a sweep: its overrides, its scene and its robot.
 #[derive(Debug, Clone)]
 pub struct SweepRun {
     /// `key=value` of each varied key, in column order (`scene` first when the sweep has
@@ -35,10 +53,13 @@ pub struct SweepRun {
     pub assignments: Vec<(String, String)>,
     /// The scene with the fixed overrides and these assignments applied.
     pub scene: Scene,
+    /// Its robot, loaded when the sweep was planned (a run runs the robot it was planned
+    /// with, whatever happens to the URDF meanwhile).
+    pub robot: SharedRobot,
 }
 
 /// What the sweep folder's `sweep.json` keeps of a plan: enough to write the table and plots
-/// again from the runs' summaries ([`merge`]).
+/// again from the runs' summaries ([`merge`]), and to tell another sweep's folder apart.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPlan {
     /// The sweep's name.
@@ -51,6 +72,9 @@ pub struct SweepPlan {
     pub plots: Vec<PlotRequest>,
     /// Metrics of `table.md`.
     pub table: Vec<String>,
+    /// Each base scene as resolved with the fixed overrides (`--set`, `[set]`), without its
+    /// robot's paths: what tells shards run with different overrides apart, by key.
+    pub scenes: Vec<serde_json::Value>,
 }
 
 /// A run as [`SweepPlan`] keeps it.
@@ -60,6 +84,9 @@ pub struct PlannedRun {
     pub name: String,
     /// Its value of each key column.
     pub values: Vec<String>,
+    /// [`fingerprint::run_fingerprint`] of its inputs: its resolved scene and its robot's
+    /// content.
+    pub fingerprint: String,
 }
 
 /// A planned sweep: every run, and its folder `<out>/<name>.sweep/`, which holds the runs'
@@ -123,8 +150,12 @@ pub struct RunResult {
 pub enum Outcome {
     /// Run now.
     Ran(RunResult),
-    /// Its summary was on disk for the same scene, with its files: not run again.
+    /// Its record and summary were on disk for the same inputs, with its files: not run
+    /// again.
     Kept(RunResult),
+    /// Could not run: its robot could not be loaded, or its files could not be written. The
+    /// error, for the table's `error` column; the other runs go on.
+    Failed(String),
     /// Not started (the sweep was interrupted first).
     NotStarted,
     /// Another shard's.
@@ -148,7 +179,9 @@ impl Outcome {
 
 impl Sweep {
     /// Every combination of the spec's axes for each of its scenes, each a validated scene
-    /// named after its values, with outputs under `out`.
+    /// named after its values, with outputs under `out`. Refused before any run: too many
+    /// runs, a key varied twice, a value given twice, two runs that would have one file name,
+    /// an unknown `table` metric, and robots none of which loads.
     pub fn plan(spec: &ExperimentSpec, out: &Path) -> anyhow::Result<Sweep> {
         // Count before building: three keys of 1001 values would not fit in memory.
         let count = spec
@@ -167,6 +200,8 @@ impl Sweep {
                     .join(", ")
             );
         }
+        check_metrics(&spec.table)?;
+        spec::check_plots(&spec.plots).map_err(|(key, m)| anyhow::anyhow!("{key}: {m}"))?;
         let mut keys: Vec<String> = Vec::new();
         for a in &spec.axes {
             for k in &a.keys {
@@ -214,6 +249,7 @@ impl Sweep {
             }
         }
         let name = spec.name.clone().unwrap_or_else(|| bases[0].1.name.clone());
+        let mut robots: HashMap<String, SharedRobot> = HashMap::new();
         let mut runs = Vec::with_capacity(count.unwrap_or(0));
         for (file, base) in &bases {
             for assignments in &combos {
@@ -221,16 +257,40 @@ impl Sweep {
                 overrides.extend(assignments.iter().map(|(k, v)| format!("{k}={v}")));
                 let suffix: String = assignments
                     .iter()
-                    .map(|(k, v)| format!("__{}={}", k, file_safe(unquoted(v))))
+                    .map(|(k, v)| format!("__{}={}", k, name_part(v)))
                     .collect();
                 overrides.push(format!("name=\"{}{}\"", base.name, suffix));
                 let scene = Scene::load(file, &overrides)?;
+                let robot = robots
+                    .entry(serde_json::to_string(&scene.robot)?)
+                    .or_insert_with(|| {
+                        Arc::new(load_robot(&scene).map_or_else(
+                            |e| Err(format!("{e:#}")),
+                            |model| {
+                                let fingerprint = fingerprint::robot_fingerprint(&model);
+                                Ok((model, fingerprint))
+                            },
+                        ))
+                    })
+                    .clone();
                 let mut assignments = assignments.clone();
                 if several {
                     assignments.insert(0, ("scene".to_string(), base.name.clone()));
                 }
-                runs.push(SweepRun { assignments, scene });
+                runs.push(SweepRun {
+                    assignments,
+                    scene,
+                    robot,
+                });
             }
+        }
+        check_distinct_names(&runs)?;
+        // A robot that does not load is a failed run among others; if none does, nothing
+        // can run.
+        if let Some(Err(e)) = runs.first().map(|r| r.robot.as_ref())
+            && runs.iter().all(|r| r.robot.is_err())
+        {
+            anyhow::bail!("{e}");
         }
         if several {
             keys.insert(0, "scene".to_string());
@@ -247,10 +307,22 @@ impl Sweep {
                         .iter()
                         .map(|(_, v)| unquoted(v).to_string())
                         .collect(),
+                    fingerprint: run_fingerprint(
+                        &r.scene,
+                        &r.robot
+                            .as_ref()
+                            .as_ref()
+                            .map(|(_, f)| f.clone())
+                            .map_err(Clone::clone),
+                    ),
                 })
                 .collect(),
             plots: spec.plots.clone(),
             table: spec.table.clone(),
+            scenes: bases
+                .iter()
+                .map(|(_, b)| Ok(scene_without_paths(&serde_json::to_value(b)?)))
+                .collect::<anyhow::Result<_>>()?,
         };
         Ok(Sweep {
             runs,
@@ -259,11 +331,54 @@ impl Sweep {
         })
     }
 
+    /// What changed since the sweep last ran in its folder (its `sweep.json`), as notes for
+    /// the user: the keys of the base scenes that differ (old → new) and how many runs' robots
+    /// changed. Runs whose inputs changed are run again; this says why.
+    pub fn changes_since_last_run(&self) -> Vec<String> {
+        let Some(before) = record::read_json(&self.dir.join("sweep.json"))
+            .and_then(|v| serde_json::from_value::<SweepPlan>(v).ok())
+        else {
+            return Vec::new();
+        };
+        let mut notes = Vec::new();
+        for (old, new) in before.scenes.iter().zip(&self.plan.scenes) {
+            if old != new {
+                notes.push(format!(
+                    "the scene changed since the last sweep in {} ({}): its runs run again",
+                    self.dir.display(),
+                    describe_differences(old, new)
+                ));
+            }
+        }
+        if notes.is_empty() {
+            let changed = self
+                .plan
+                .runs
+                .iter()
+                .filter(|r| {
+                    before
+                        .runs
+                        .iter()
+                        .any(|b| b.name == r.name && b.fingerprint != r.fingerprint)
+                })
+                .count();
+            if changed > 0 {
+                notes.push(format!(
+                    "the inputs of {changed} runs changed since the last sweep in {} (their robot: the URDF or a mesh): they run again",
+                    self.dir.display()
+                ));
+            }
+        }
+        notes
+    }
+
     /// Runs this shard's runs (all without one) on `jobs` threads (0: one per core), each as
     /// `twmr run` would with `options` (its `out_dir` replaced by the sweep's folder). A run
-    /// whose summary is on disk for the same resolved scene, with the files `options` asks
-    /// for, is kept unless `force`. `on_done` hears how many have finished. Outcomes come back
-    /// in plan order; runs not started when `interrupt` was set are [`Outcome::NotStarted`].
+    /// whose record and summary are on disk for the same inputs (scene and robot content),
+    /// with the files `options` asks for, is kept unless `force`. A run that cannot run is
+    /// [`Outcome::Failed`] and the others go on. `on_done` hears how many have finished.
+    /// Outcomes come back in plan order; runs not started when `interrupt` was set are
+    /// [`Outcome::NotStarted`].
     pub fn run(
         &self,
         options: &RunOptions,
@@ -288,42 +403,28 @@ impl Sweep {
             .build()
             .context("cannot start the worker threads")?;
         let done = AtomicUsize::new(0);
-        pool.install(|| {
+        Ok(pool.install(|| {
             self.runs
                 .par_iter()
+                .zip(&self.plan.runs)
                 .enumerate()
-                .map(|(i, run)| {
+                .map(|(i, (run, planned))| {
                     if shard.is_some_and(|s| !s.has(i)) {
-                        return Ok(Outcome::OtherShard);
+                        return Outcome::OtherShard;
                     }
-                    if !force && let Some(kept) = kept_result(run, &options) {
+                    if !force && let Some(kept) = kept_result(run, &planned.fingerprint, &options) {
                         on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                        return Ok(Outcome::Kept(kept));
+                        return Outcome::Kept(kept);
                     }
                     if interrupt.load(Ordering::Relaxed) {
-                        return Ok(Outcome::NotStarted);
+                        return Outcome::NotStarted;
                     }
-                    let model = load_robot(&run.scene)?;
-                    let report = run_scene(&run.scene, &model, &options, interrupt, |_| {})?;
+                    let outcome = run_one(run, &planned.fingerprint, &options, interrupt);
                     on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    let comparison = match &report.comparison {
-                        Some((c, _)) => table::comparison_of(&serde_json::to_value(c)?),
-                        None => Vec::new(),
-                    };
-                    Ok(Outcome::Ran(RunResult {
-                        comparison,
-                        status: report.summary.status.name().to_string(),
-                        metrics: report
-                            .summary
-                            .metrics
-                            .columns()
-                            .into_iter()
-                            .map(|c| c.2)
-                            .collect(),
-                    }))
+                    outcome
                 })
                 .collect()
-        })
+        }))
     }
 
     /// Writes the sweep's outputs from `outcomes`: without a shard, `table.csv`, `table.md`
@@ -369,105 +470,4 @@ fn write_outputs(
         }
     }
     Ok((written, warnings))
-}
-
-/// The result of `run` on disk, if its summary is of the same resolved scene, not
-/// interrupted, and the files `options` asks for are beside it.
-fn kept_result(run: &SweepRun, options: &RunOptions) -> Option<RunResult> {
-    let paths = OutputPaths::new(&options.out_dir, &run.scene);
-    let summary = read_json(&paths.summary)?;
-    let finished = !matches!(
-        summary["status"].as_str(),
-        Some("interrupted" | "recording_failed") | None
-    );
-    let same_scene = summary["scene"] == serde_json::to_value(&run.scene).ok()?;
-    let files = (!options.csv || paths.csv.is_file())
-        && (!options.rrd || paths.rrd.is_file())
-        && (!run.scene.analytic.enabled || paths.compare.is_file());
-    (finished && same_scene && files).then(|| with_comparison(&summary, &paths.compare))
-}
-
-/// What the table needs of a run's `summary`, with its comparison if `compare_path` has one.
-fn with_comparison(summary: &serde_json::Value, compare_path: &Path) -> RunResult {
-    result_of(summary, read_json(compare_path).as_ref())
-}
-
-/// Joins the folders of a sharded sweep (or of one sweep run in parts): the plan is read from
-/// the first folder's `sweep.json`, each run's summary from whichever folder has it (a done
-/// one before an interrupted one), and the table, markdown table and plots are written to
-/// `out` (default: the first folder) as the unsharded sweep would write them. Returns the
-/// outcomes, the files written and the warnings.
-pub fn merge(
-    dirs: &[PathBuf],
-    out: Option<&Path>,
-) -> anyhow::Result<(Vec<Outcome>, Vec<PathBuf>, Vec<String>)> {
-    let first = dirs.first().context("expected at least one sweep folder")?;
-    let plan_path = first.join("sweep.json");
-    let plan: SweepPlan =
-        serde_json::from_str(&std::fs::read_to_string(&plan_path).with_context(|| {
-            format!(
-                "cannot read {} (is it a sweep folder?)",
-                plan_path.display()
-            )
-        })?)
-        .with_context(|| format!("{}: not a sweep plan", plan_path.display()))?;
-    for dir in &dirs[1..] {
-        let other: Option<SweepPlan> = std::fs::read_to_string(dir.join("sweep.json"))
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
-        if other.as_ref().is_some_and(|o| *o != plan) {
-            anyhow::bail!(
-                "{} is of another sweep than {} (their sweep.json differ)",
-                dir.display(),
-                first.display()
-            );
-        }
-    }
-    let outcomes: Vec<Outcome> = plan
-        .runs
-        .iter()
-        .map(|run| {
-            let found: Vec<RunResult> = dirs
-                .iter()
-                .filter_map(|d| {
-                    let summary = read_json(&d.join(format!("{}.summary.json", run.name)))?;
-                    let compare = d.join(format!("{}.compare.json", run.name));
-                    Some(with_comparison(&summary, &compare))
-                })
-                .collect();
-            let best = found
-                .iter()
-                .find(|r| r.status != "interrupted")
-                .or(found.first());
-            best.map_or(Outcome::NotStarted, |s| Outcome::Kept(s.clone()))
-        })
-        .collect();
-    let out = out.unwrap_or(first);
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let (written, warnings) = write_outputs(&plan, out, &outcomes, None)?;
-    Ok((outcomes, written, warnings))
-}
-
-/// A JSON file, if it is there and parses.
-fn read_json(path: &Path) -> Option<serde_json::Value> {
-    serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()
-}
-
-/// A TOML string value without its quotes (`"paper"` → `paper`), for names and tables.
-fn unquoted(v: &str) -> &str {
-    v.strip_prefix('"')
-        .and_then(|v| v.strip_suffix('"'))
-        .unwrap_or(v)
-}
-
-fn file_safe(v: &str) -> String {
-    v.chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect()
 }

@@ -6,110 +6,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+use super::variation::range;
+pub use super::variation::{Variation, VariationError};
+use crate::input::check_file_name;
 use crate::plot::PlotSpec;
-
-/// A `--vary` that cannot be parsed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("--vary {spec}: {problem}")]
-pub struct VariationError {
-    /// The `--vary` argument as given.
-    pub spec: String,
-    /// What is wrong, and what was expected.
-    pub problem: String,
-}
-
-/// Most values one range may give.
-const MAX_VALUES: usize = 10_000;
-
-/// One varied key and its values (each a TOML value, as for `--set`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Variation {
-    /// Dotted scene key, e.g. `ground.mu`.
-    pub key: String,
-    /// The values, as written.
-    pub values: Vec<String>,
-}
-
-impl Variation {
-    /// Parses `KEY=V1,V2,...` or `KEY=START:STOP:STEP` (inclusive of STOP within half a step).
-    /// Commas inside brackets, braces or quotes do not split.
-    pub fn parse(spec: &str) -> Result<Variation, VariationError> {
-        let error = |problem: String| VariationError {
-            spec: spec.to_string(),
-            problem,
-        };
-        let (key, rest) = spec
-            .split_once('=')
-            .ok_or_else(|| error("expected KEY=V1,V2,... or KEY=START:STOP:STEP".into()))?;
-        let key = key.trim().to_string();
-        if key.is_empty() {
-            return Err(error("empty key".into()));
-        }
-        let rest = rest.trim();
-        let parts: Vec<&str> = rest.split(':').collect();
-        let values = if parts.len() == 3 && !rest.contains([',', '[', '{', '"']) {
-            let num = |s: &str| {
-                s.trim()
-                    .parse::<f64>()
-                    .map_err(|_| error(format!("`{s}` is not a number")))
-            };
-            range(num(parts[0])?, num(parts[1])?, num(parts[2])?).map_err(error)?
-        } else {
-            split_top_level(rest)
-        };
-        if values.iter().any(|v| v.is_empty()) {
-            return Err(error("empty value".into()));
-        }
-        Ok(Variation { key, values })
-    }
-}
-
-/// `start, start + step, ...` up to `stop` (within half a step), each rounded to 12
-/// significant digits so that 0.1 + 0.2 prints as 0.3.
-fn range(start: f64, stop: f64, step: f64) -> Result<Vec<String>, String> {
-    if !(step > 0.0 && step.is_finite() && start.is_finite() && stop >= start) {
-        return Err("expected START ≤ STOP and STEP > 0".into());
-    }
-    let n = ((stop - start) / step + 0.5).floor() as usize + 1;
-    if n > MAX_VALUES {
-        return Err(format!("{n} values, expected at most {MAX_VALUES}"));
-    }
-    Ok((0..n)
-        .map(|i| format!("{}", round12(start + step * i as f64)))
-        .collect())
-}
-
-fn round12(v: f64) -> f64 {
-    if v == 0.0 {
-        return 0.0;
-    }
-    let digits = 12 - v.abs().log10().ceil() as i32;
-    let scale = 10f64.powi(digits);
-    (v * scale).round() / scale
-}
-
-fn split_top_level(s: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut depth = 0i32;
-    let mut quoted = false;
-    let mut current = String::new();
-    for c in s.chars() {
-        match c {
-            '"' => quoted = !quoted,
-            '[' | '{' if !quoted => depth += 1,
-            ']' | '}' if !quoted => depth -= 1,
-            ',' if !quoted && depth == 0 => {
-                out.push(current.trim().to_string());
-                current.clear();
-                continue;
-            }
-            _ => {}
-        }
-        current.push(c);
-    }
-    out.push(current.trim().to_string());
-    out
-}
 
 /// One axis of the grid: a key, or several keys zipped (their values taken together).
 #[derive(Debug, Clone, PartialEq)]
@@ -237,7 +137,7 @@ impl ExperimentSpec {
     /// Whether the TOML file at `path` is an experiment file (it has `scenes` or `vary`) rather
     /// than a scene.
     pub fn is_experiment_file(path: &Path) -> bool {
-        std::fs::read_to_string(path)
+        crate::input::read_document(path)
             .ok()
             .and_then(|t| t.parse::<toml::Table>().ok())
             .is_some_and(|t| t.contains_key("scenes") || t.contains_key("vary"))
@@ -245,8 +145,7 @@ impl ExperimentSpec {
 
     /// Reads an experiment file; errors name the file, the key and what was expected.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        let text = crate::input::read_document(path)?;
         let fail =
             |key: &str, problem: String| anyhow::anyhow!("{}: {key}: {problem}", path.display());
         let file: ExperimentFile = toml::from_str(&text)
@@ -283,8 +182,13 @@ impl ExperimentSpec {
                                 format!("{}; expected {{ from, to, step }}", e.message()),
                             )
                         })?;
-                    range(range_spec.from, range_spec.to, range_spec.step)
-                        .map_err(|p| fail(&what, p))?
+                    let RangeSpec { from, to, step } = range_spec;
+                    range(from, to, step).map_err(|p| {
+                        fail(
+                            &what,
+                            format!("{p} (from = {from}, to = {to}, step = {step})"),
+                        )
+                    })?
                 }
                 other => {
                     return Err(fail(
@@ -354,12 +258,30 @@ impl ExperimentSpec {
                 },
             }
         }
-        Ok(ExperimentSpec {
-            name: Some(file.name.unwrap_or_else(|| {
-                path.file_stem()
+        // The sweep's folder is `<out>/<name>.sweep`, each plot `<file>.png` in it: names
+        // that would leave the folder (`..`, `/`), hide (a leading `.`) or be empty are refused.
+        let name = match file.name {
+            Some(name) => {
+                check_file_name(&name, NAME_LIMIT).map_err(|m| fail("name", m))?;
+                name
+            }
+            None => {
+                let stem = path
+                    .file_stem()
                     .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "sweep".into())
-            })),
+                    .unwrap_or_default();
+                check_file_name(&stem, NAME_LIMIT).map_err(|m| {
+                    fail(
+                        "name",
+                        format!("absent, and the file's stem {m}; give a name"),
+                    )
+                })?;
+                stem
+            }
+        };
+        check_plots(&file.plot).map_err(|(key, m)| fail(&key, m))?;
+        Ok(ExperimentSpec {
+            name: Some(name),
             scenes,
             overrides,
             axes,
@@ -367,6 +289,37 @@ impl ExperimentSpec {
             table: file.table.map(|t| t.columns).unwrap_or_default(),
         })
     }
+}
+
+/// Longest sweep or plot name (the sweep's folder adds `.sweep`).
+const NAME_LIMIT: usize = 200;
+
+/// Checks that every plot's file name stays in the sweep's folder and that no two plots
+/// write the same file: the key at fault (`plot[1].file`) and the problem.
+pub(crate) fn check_plots(plots: &[PlotRequest]) -> Result<(), (String, String)> {
+    for (i, p) in plots.iter().enumerate() {
+        let key = if p.file.is_some() {
+            format!("plot[{i}].file")
+        } else {
+            format!("plot[{i}]")
+        };
+        let stem = p.file_stem();
+        check_file_name(&stem, NAME_LIMIT).map_err(|m| {
+            let m = if p.file.is_some() {
+                m
+            } else {
+                format!("its file name from x and y {m}; give a file")
+            };
+            (key.clone(), m)
+        })?;
+        if let Some(j) = plots[..i].iter().position(|q| q.file_stem() == stem) {
+            return Err((
+                key,
+                format!("writes {stem}.png and .svg, as plot[{j}] does: expected distinct files"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// An experiment file as written.
@@ -434,18 +387,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn variations_parse_lists_and_ranges() {
-        let v = Variation::parse("ground.mu=0.1:0.7:0.2").unwrap();
-        assert_eq!(v.values, ["0.1", "0.3", "0.5", "0.7"]);
-        let v = Variation::parse("limiter.mode=off,\"paper\",traction").unwrap();
-        assert_eq!(v.values, ["off", "\"paper\"", "traction"]);
-        let v = Variation::parse("ground.patches=[{min=[1,2],max=[3,4],mu=0.1}],[]").unwrap();
-        assert_eq!(v.values.len(), 2);
-        assert!(Variation::parse("ground.mu").is_err());
-        assert!(Variation::parse("ground.mu=0.7:0.1:0.1").is_err());
-    }
-
-    #[test]
     fn experiment_files_give_axes_in_file_order_with_zips_and_named_errors() {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("e.toml");
@@ -503,6 +444,23 @@ only = { "limiter.mode" = "off", "ground.mu" = 0.1 }
                 "zip[0]: `a` has 1 values and `b` 2",
             ),
             ("scenes = [\"a.toml\"]\nplots = 1", "unknown field `plots`"),
+            (
+                "name = \"../out\"\nscenes = [\"a.toml\"]",
+                "name: got \"../out\"",
+            ),
+            (
+                "name = \"/abs\"\nscenes = [\"a.toml\"]",
+                "name: got \"/abs\"",
+            ),
+            ("name = \"\"\nscenes = [\"a.toml\"]", "name: got \"\""),
+            (
+                "scenes = [\"a.toml\"]\n[[plot]]\nx = \"a\"\ny = \"b\"\nfile = \"../p\"",
+                "plot[0].file: got \"../p\"",
+            ),
+            (
+                "scenes = [\"a.toml\"]\n[[plot]]\nx = \"a\"\ny = \"b\"\n[[plot]]\nx = \"a\"\ny = \"b\"",
+                "plot[1]: writes b_vs_a.png and .svg, as plot[0] does",
+            ),
         ] {
             std::fs::write(&file, text).unwrap();
             let error = ExperimentSpec::load(&file).unwrap_err().to_string();

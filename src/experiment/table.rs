@@ -66,14 +66,16 @@ pub fn result_of(summary: &serde_json::Value, comparison: Option<&serde_json::Va
 fn status_of(outcome: &Outcome) -> String {
     match outcome {
         Outcome::Ran(r) | Outcome::Kept(r) => r.status.clone(),
+        Outcome::Failed(_) => "failed".into(),
         Outcome::NotStarted => "not_started".into(),
         Outcome::OtherShard => "other_shard".into(),
     }
 }
 
 /// Writes the sweep table to `path`: one row per run (another shard's runs left out), its
-/// varied values, name, status and every figure of [`Metrics`] (headed `name [unit]`); a run
-/// that never started has status `not_started` and no figures.
+/// varied values, name, status and every figure of [`Metrics`] (headed `name [unit]`), and
+/// last its `error`; a run that never started has status `not_started` and no figures, one
+/// that could not run has status `failed` and its error.
 pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyhow::Result<PathBuf> {
     let file = PartialFile::new(path)?;
     let mut w = csv::Writer::from_path(file.partial())
@@ -89,6 +91,7 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
     if compared {
         header.extend(comparison_headers());
     }
+    header.push("error".to_string());
     w.write_record(&header)?;
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
         if *outcome == Outcome::OtherShard {
@@ -104,7 +107,11 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
                 row.extend(result.comparison.iter().map(|v| v.to_string()));
             }
         }
-        row.resize(header.len(), String::new());
+        row.resize(header.len() - 1, String::new());
+        row.push(match outcome {
+            Outcome::Failed(error) => error.replace(['\n', '\r'], " "),
+            _ => String::new(),
+        });
         w.write_record(&row)?;
     }
     w.flush()
@@ -113,20 +120,17 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
     file.commit()
 }
 
-/// A markdown table of `columns` (metric names) with the varied values, one row per run
-/// that has a summary, numbers to 4 significant digits.
-pub fn markdown_table(
-    plan: &SweepPlan,
-    outcomes: &[Outcome],
-    columns: &[String],
-) -> anyhow::Result<String> {
+/// The place of each of `columns` among the metrics; an unknown one is an error that names it
+/// and lists the metrics (checked before a sweep runs).
+pub fn check_metrics(columns: &[String]) -> anyhow::Result<Vec<usize>> {
     let metrics = metric_headers();
-    let units = columns
+    columns
         .iter()
         .map(|c| {
             metrics.iter().position(|(n, _)| n == c).with_context(|| {
                 format!(
-                    "table column `{c}` is not a metric; metrics: {}",
+                    "table column `{}` (--table, [table] columns) is not a metric; expected one of: {}",
+                    crate::input::shorten(c, 80),
                     metrics
                         .iter()
                         .map(|(n, _)| n.as_str())
@@ -135,7 +139,18 @@ pub fn markdown_table(
                 )
             })
         })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+        .collect()
+}
+
+/// A markdown table of `columns` (metric names) with the varied values, one row per run
+/// that has a summary or failed, numbers to 4 significant digits.
+pub fn markdown_table(
+    plan: &SweepPlan,
+    outcomes: &[Outcome],
+    columns: &[String],
+) -> anyhow::Result<String> {
+    let metrics = metric_headers();
+    let units = check_metrics(columns)?;
     let mut md = String::new();
     let head: Vec<String> = plan
         .keys
@@ -152,8 +167,10 @@ pub fn markdown_table(
     md.push_str(&format!("| {} |\n", head.join(" | ")));
     md.push_str(&format!("|{}\n", " --- |".repeat(head.len())));
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
-        let Some(result) = outcome.result() else {
-            continue;
+        let metrics_of = match outcome {
+            Outcome::Ran(r) | Outcome::Kept(r) => Some(&r.metrics),
+            Outcome::Failed(_) => None,
+            Outcome::NotStarted | Outcome::OtherShard => continue,
         };
         let mut row: Vec<String> = run
             .values
@@ -162,7 +179,7 @@ pub fn markdown_table(
             .collect();
         row.push(status_of(outcome));
         for &i in &units {
-            row.push(significant(result.metrics[i], 4));
+            row.push(significant(metrics_of.map_or(f64::NAN, |m| m[i]), 4));
         }
         md.push_str(&format!("| {} |\n", row.join(" | ")));
     }

@@ -1,0 +1,135 @@
+//! What a sweep knows of each run beside its outputs: `<run>.run.json`, the fingerprint of
+//! the inputs the run's files were made from, and its error if it failed. A run's files are
+//! results of a plan only while this record says so: the record is removed before a run
+//! starts and written after its files are committed, so a kill between the two leaves no
+//! record, and the run is run again.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::fingerprint::scene_without_paths;
+use super::{Outcome, RunResult, SweepRun, result_of};
+use crate::output::write_atomically;
+use crate::runner::{OutputPaths, RunOptions, run_scene};
+use std::sync::atomic::AtomicBool;
+
+/// The record of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRecord {
+    /// [`super::fingerprint::run_fingerprint`] of the run's inputs.
+    pub fingerprint: String,
+    /// Why the run failed (its robot could not be loaded, a file could not be written); none
+    /// if it ran.
+    pub error: Option<String>,
+}
+
+impl RunRecord {
+    /// `<dir>/<name>.run.json`.
+    pub fn path(dir: &Path, name: &str) -> PathBuf {
+        dir.join(format!("{name}.run.json"))
+    }
+
+    /// The record of run `name` in `dir`, if there is one that parses.
+    pub fn read(dir: &Path, name: &str) -> Option<RunRecord> {
+        serde_json::from_value(read_json(&Self::path(dir, name))?).ok()
+    }
+
+    /// Writes it (atomically) as the record of run `name` in `dir`.
+    pub fn write(&self, dir: &Path, name: &str) -> anyhow::Result<()> {
+        write_atomically(&Self::path(dir, name), serde_json::to_string_pretty(self)?)?;
+        Ok(())
+    }
+
+    /// Removes the record of run `name` in `dir`, if any: from now on, its files are not the
+    /// results of any plan.
+    pub fn forget(dir: &Path, name: &str) -> anyhow::Result<()> {
+        let path = Self::path(dir, name);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                Err(anyhow::anyhow!("cannot remove {}: {e}", path.display()))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Runs one run of a sweep into `options.out_dir` and records it: its result, or
+/// [`Outcome::Failed`] with the error.
+pub fn run_one(
+    run: &SweepRun,
+    fingerprint: &str,
+    options: &RunOptions,
+    interrupt: &AtomicBool,
+) -> Outcome {
+    let dir = &options.out_dir;
+    let name = &run.scene.name;
+    // Until the record is written again, the run's files are not results of this plan.
+    if let Err(e) = RunRecord::forget(dir, name) {
+        return Outcome::Failed(format!("{e:#}"));
+    }
+    let result = (|| -> anyhow::Result<RunResult> {
+        let (model, _) = run
+            .robot
+            .as_ref()
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let report = run_scene(&run.scene, model, options, interrupt, |_| {})?;
+        let comparison = match &report.comparison {
+            Some((c, _)) => super::table::comparison_of(&serde_json::to_value(c)?),
+            None => Vec::new(),
+        };
+        Ok(RunResult {
+            comparison,
+            status: report.summary.status.name().to_string(),
+            metrics: report
+                .summary
+                .metrics
+                .columns()
+                .into_iter()
+                .map(|c| c.2)
+                .collect(),
+        })
+    })();
+    let record = RunRecord {
+        fingerprint: fingerprint.to_string(),
+        error: result.as_ref().err().map(|e| format!("{e:#}")),
+    };
+    match (result, record.write(dir, name)) {
+        (Ok(result), Ok(())) => Outcome::Ran(result),
+        // Its files are written but not recorded: they will be run again.
+        (Ok(_), Err(e)) | (Err(e), _) => Outcome::Failed(format!("{e:#}")),
+    }
+}
+
+/// The result of `run` on disk, if its record has `fingerprint` and no error, its summary is
+/// of the same scene and not interrupted, and the files `options` asks for are beside it.
+pub fn kept_result(run: &SweepRun, fingerprint: &str, options: &RunOptions) -> Option<RunResult> {
+    let record = RunRecord::read(&options.out_dir, &run.scene.name)?;
+    if record.fingerprint != fingerprint || record.error.is_some() {
+        return None;
+    }
+    let paths = OutputPaths::new(&options.out_dir, &run.scene);
+    let summary = read_json(&paths.summary)?;
+    let finished = !matches!(
+        summary["status"].as_str(),
+        Some("interrupted" | "recording_failed") | None
+    );
+    let scene = serde_json::to_value(&run.scene).ok()?;
+    let same_scene = scene_without_paths(&summary["scene"]) == scene_without_paths(&scene);
+    let files = (!options.csv || paths.csv.is_file())
+        && (!options.rrd || paths.rrd.is_file())
+        && (!run.scene.analytic.enabled || paths.compare.is_file());
+    (finished && same_scene && files).then(|| with_comparison(&summary, &paths.compare))
+}
+
+/// What the table needs of a run's `summary`, with its comparison if `compare_path` has one.
+pub fn with_comparison(summary: &serde_json::Value, compare_path: &Path) -> RunResult {
+    result_of(summary, read_json(compare_path).as_ref())
+}
+
+/// A JSON file, if it is a regular file within [`crate::input::DOCUMENT_LIMIT`] that parses.
+pub fn read_json(path: &Path) -> Option<serde_json::Value> {
+    serde_json::from_str(&crate::input::read_document(path).ok()?).ok()
+}
