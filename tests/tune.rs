@@ -410,3 +410,96 @@ fn cases_that_disagree_on_a_tuned_default_are_refused() {
         "{err}"
     );
 }
+
+/// The same tune with its file's path spelled otherwise resumes with every evaluation kept;
+/// an edited robot or a changed budget is refused, saying what changed (key, old → new).
+#[test]
+fn a_tune_resumes_whatever_the_spelling_and_a_refusal_says_what_changed() {
+    let dir = fresh_dir("spelling");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    for sub in ["scenes", "robots"] {
+        std::fs::create_dir_all(dir.join(sub)).unwrap();
+    }
+    std::fs::copy(
+        root.join("scenes/circle_on_path.toml"),
+        dir.join("scenes/c.toml"),
+    )
+    .unwrap();
+    std::fs::copy(root.join("robots/twmr.urdf"), dir.join("robots/twmr.urdf")).unwrap();
+    let path = dir.join("t.toml");
+    let body = ONE_GAIN.replace("evaluations = 17", "evaluations = 9");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"t\"\n[set]\nduration = 1.0\n{body}\n[[case]]\nscene = \"scenes/c.toml\"\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (_, first, _) = tune(&path, &out, 2);
+    assert_eq!(first.len(), 9);
+    let never = AtomicBool::new(false);
+    let resume = |path: &Path, evaluations: Option<usize>| {
+        let mut spec = TuneSpec::load(path, &[]).unwrap();
+        if let Some(n) = evaluations {
+            spec.set_evaluations(n).unwrap();
+        }
+        Tune::plan(spec, &out)
+            .unwrap()
+            .run(2, false, &never, |_, _| {})
+    };
+    let report = resume(&dir.join("scenes/../t.toml"), None).unwrap();
+    assert_eq!(report.kept, 9, "a respelled path is the same tune");
+    assert_eq!(report.evaluations, first);
+
+    let refused = format!("{:#}", resume(&path, Some(13)).unwrap_err());
+    assert!(
+        refused.contains("spec.optimizer.evaluations: 9 → 13") && refused.contains("--force"),
+        "{refused}"
+    );
+    let urdf = dir.join("robots/twmr.urdf");
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    std::fs::write(
+        &urdf,
+        text.replacen("<mass value=\"8.0\"/>", "<mass value=\"12.0\"/>", 1),
+    )
+    .unwrap();
+    let refused = format!("{:#}", resume(&path, None).unwrap_err());
+    assert!(refused.contains("robots[0].mass: 10.2 → 14.2"), "{refused}");
+}
+
+/// A tune's name is its folder's: one that would leave `--out` or hide is refused at load,
+/// and a tune file that is a device is refused without reading it.
+#[test]
+fn a_tune_name_outside_out_or_a_device_as_tune_file_is_refused() {
+    let dir = fresh_dir("name");
+    let out = dir.join("out");
+    for name in ["../escaped", "/tmp/escaped", "", ".hidden"] {
+        let path = tune_file(&dir, "n", "", ONE_GAIN);
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(
+            &path,
+            text.replace("name = \"n\"", &format!("name = {name:?}")),
+        )
+        .unwrap();
+        let o = twmr(&[
+            "tune",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(&format!("name: got {name:?}")), "{stderr}");
+        assert!(!out.exists() && !dir.join("escaped.tune").exists());
+    }
+    let child = Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(["tune", "/dev/zero", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let o = common::output_within(child, std::time::Duration::from_secs(30));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("expected a regular file"), "{stderr}");
+}

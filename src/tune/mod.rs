@@ -21,6 +21,9 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use anyhow::Context;
 use rayon::prelude::*;
 
+use crate::experiment::fingerprint::{
+    describe_differences, robot_fingerprint, scene_without_paths,
+};
 use crate::robot::RobotModel;
 use crate::runner::{load_robot, score_scene};
 use crate::scene::Scene;
@@ -106,8 +109,7 @@ impl Tune {
             cases
                 .iter()
                 .map(|case| {
-                    let text = std::fs::read_to_string(&case.scene)
-                        .with_context(|| format!("cannot read {}", case.scene.display()))?;
+                    let text = crate::input::read_document(&case.scene)?;
                     let scene =
                         Scene::from_str_with_overrides(&text, &case.scene, &case.overrides)?;
                     let model = load_robot(&scene)?;
@@ -172,26 +174,43 @@ impl Tune {
             for c in tune.cases.iter().chain(&tune.holdout) {
                 let scene = tune.scene_of(c, &values)?;
                 if values == tune.defaults {
-                    scenes.push(serde_json::to_value(&scene)?);
+                    // How the robot's paths are spelled changes nothing: its content is in
+                    // `robots` below.
+                    scenes.push(scene_without_paths(&serde_json::to_value(&scene)?));
                 }
             }
         }
-        // The robots as loaded too: an edited URDF (a mass, a radius) is another setup.
+        // The robots as loaded too: an edited URDF or mesh (a mass, a shape) is another
+        // setup.
         let robots = tune
             .cases
             .iter()
             .chain(&tune.holdout)
             .map(|c| {
                 let scene = tune.scene_of(c, &tune.defaults)?;
-                Ok(serde_json::to_value(crate::summary::RobotFigures::new(
+                let mut figures = serde_json::to_value(crate::summary::RobotFigures::new(
                     &c.model,
                     scene.physics.gravity,
-                ))?)
+                ))?;
+                figures["fingerprint"] = robot_fingerprint(&c.model).into();
+                Ok(figures)
             })
             .collect::<anyhow::Result<Vec<_>>>()?;
+        // The cases' scene files by their canonical paths: the same tune started from another
+        // folder, or with the tune file's path spelled otherwise, is the same setup.
+        let mut spec = serde_json::to_value(&tune.spec)?;
+        for section in ["cases", "holdout"] {
+            for case in spec[section].as_array_mut().into_iter().flatten() {
+                if let Some(path) = case["scene"].as_str()
+                    && let Ok(canonical) = std::fs::canonicalize(path)
+                {
+                    case["scene"] = canonical.to_string_lossy().into_owned().into();
+                }
+            }
+        }
         let setup = serde_json::json!({
             "twmr_sim": env!("CARGO_PKG_VERSION"),
-            "spec": tune.spec,
+            "spec": spec,
             "scenes": scenes,
             "robots": robots,
         });
@@ -367,14 +386,17 @@ impl Tune {
         let log_path = self.dir.join("evaluations.csv");
         let mut kept = Vec::new();
         if !force && log_path.is_file() {
-            let before: Option<serde_json::Value> = std::fs::read_to_string(&setup_path)
+            let before: Option<serde_json::Value> = crate::input::read_document(&setup_path)
                 .ok()
                 .and_then(|t| serde_json::from_str(&t).ok());
             if before.as_ref() != Some(&self.setup) {
+                let changed = match &before {
+                    Some(before) => describe_differences(before, &self.setup),
+                    None => format!("{} is missing or unreadable", setup_path.display()),
+                };
                 anyhow::bail!(
-                    "{} holds the evaluations of another setup (the tune file or its scenes changed since {} was written): run with --force to start again",
+                    "{} holds the evaluations of another setup ({changed}); to keep them, tune under another name or --out; --force starts again and discards them",
                     log_path.display(),
-                    setup_path.display()
                 );
             }
             kept = outputs::read_log(&self.spec, &log_path)?;

@@ -103,7 +103,8 @@ fn row(e: &Evaluation) -> Vec<String> {
 /// The evaluations of a log written by `spec`'s tune, in order (a last row cut short by a
 /// kill, which has no line end, is dropped).
 pub fn read_log(spec: &TuneSpec, path: &Path) -> anyhow::Result<Vec<Evaluation>> {
-    let text = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        crate::input::read_bytes(path, crate::input::TABLE_LIMIT, "a tune's evaluation log")?;
     let whole_lines = text
         .iter()
         .rposition(|&b| b == b'\n')

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::spec::flatten;
+use crate::input::check_file_name;
 
 /// One scene a candidate is scored on: a scene file with overrides.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -205,8 +206,7 @@ impl TuneSpec {
     /// Reads a tune file, with `overrides` (`--set`) applied to every case after the file's
     /// `[set]`; errors name the file, the key and what was expected.
     pub fn load(path: &Path, overrides: &[String]) -> anyhow::Result<TuneSpec> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        let text = crate::input::read_document(path)?;
         let fail =
             |key: &str, problem: String| anyhow::anyhow!("{}: {key}: {problem}", path.display());
         let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
@@ -234,12 +234,25 @@ impl TuneSpec {
         });
         common.extend(set.into_iter().map(|(k, v)| format!("{k}={v}")));
         common.extend(overrides.iter().cloned());
-        let cases_of = |cases: Vec<CaseFile>| -> Vec<Case> {
+        let cases_of = |section: &str, cases: Vec<CaseFile>| -> anyhow::Result<Vec<Case>> {
             cases
                 .into_iter()
-                .map(|c| {
+                .enumerate()
+                .map(|(i, c)| {
                     let mut own = Vec::new();
                     flatten("", &toml::Value::Table(c.set), &mut own, &|v| !v.is_table());
+                    // A case's own value would silently win over --set: refuse the conflict.
+                    for (key, value) in &own {
+                        if let Some((given, given_value)) = conflicting_override(overrides, key) {
+                            return Err(fail(
+                                &format!("{section}[{i}].set.{key}"),
+                                format!(
+                                    "{} here and --set {given}={given_value} on the command line: the case's value would win; expected the key in only one of them",
+                                    crate::input::shorten(&value.to_string(), 80)
+                                ),
+                            ));
+                        }
+                    }
                     let stem = c
                         .scene
                         .file_stem()
@@ -251,16 +264,16 @@ impl TuneSpec {
                         .join(" ");
                     let mut overrides = common.clone();
                     overrides.extend(own.iter().map(|(k, v)| format!("{k}={v}")));
-                    Case {
+                    Ok(Case {
                         scene: dir.join(&c.scene),
                         overrides,
                         label,
-                    }
+                    })
                 })
                 .collect()
         };
-        let cases = cases_of(file.case);
-        let holdout = cases_of(file.holdout);
+        let cases = cases_of("case", file.case)?;
+        let holdout = cases_of("holdout", file.holdout)?;
         if cases.is_empty() {
             return Err(fail(
                 "case",
@@ -381,12 +394,29 @@ impl TuneSpec {
                 format!("{}: expected a share of the search box in (0, 1]", o.sigma),
             ));
         }
-        let spec = TuneSpec {
-            name: file.name.unwrap_or_else(|| {
-                path.file_stem()
+        // The tune's folder is `<out>/<name>.tune`: a name that would leave `--out` (`..`,
+        // `/`), hide or be empty is refused.
+        let name = match file.name {
+            Some(name) => {
+                check_file_name(&name, 200).map_err(|m| fail("name", m))?;
+                name
+            }
+            None => {
+                let stem = path
+                    .file_stem()
                     .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_else(|| "tune".into())
-            }),
+                    .unwrap_or_default();
+                check_file_name(&stem, 200).map_err(|m| {
+                    fail(
+                        "name",
+                        format!("absent, and the file's stem {m}; give a name"),
+                    )
+                })?;
+                stem
+            }
+        };
+        let spec = TuneSpec {
+            name,
             cases,
             holdout,
             parameters,
@@ -456,6 +486,22 @@ impl TuneSpec {
         self.check_budget()
             .map_err(|problem| anyhow::anyhow!("--evaluations {problem}"))
     }
+}
+
+/// The `--set` override (key, value) that sets `key`, a table above it or a key below it, if
+/// any.
+fn conflicting_override<'a>(overrides: &'a [String], key: &str) -> Option<(&'a str, &'a str)> {
+    overrides.iter().rev().find_map(|o| {
+        let (given, value) = o.split_once('=')?;
+        let given = given.trim();
+        let within = |outer: &str, inner: &str| {
+            inner == outer
+                || inner
+                    .strip_prefix(outer)
+                    .is_some_and(|rest| rest.starts_with('.'))
+        };
+        (within(given, key) || within(key, given)).then_some((given, value.trim()))
+    })
 }
 
 /// The value of `metric` among a summary's metric columns: the column of that name, or the
@@ -593,6 +639,30 @@ evaluations = 10
                 .to_string();
             assert!(err.contains(expected), "{change:?}: {err}");
         }
+    }
+
+    #[test]
+    fn a_set_that_a_case_sets_too_is_refused_naming_the_key_and_both_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.toml");
+        std::fs::write(&path, GOOD).unwrap();
+        for given in ["ground.mu=0.5", "ground={mu=0.5}"] {
+            let err = TuneSpec::load(&path, &[given.to_string()])
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("case[0].set.ground.mu: 0.2 here and --set")
+                    && err.contains(given)
+                    && err.contains("the case's value would win"),
+                "{given}: {err}"
+            );
+        }
+        let spec = TuneSpec::load(&path, &["ground.half_size=30".to_string()]).unwrap();
+        assert!(
+            spec.cases[0]
+                .overrides
+                .contains(&"ground.half_size=30".to_string())
+        );
     }
 
     #[test]
