@@ -189,7 +189,13 @@ fn plot_bounded(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    // A hang costs 30 s per case and leaves its thread spinning: shrinking is cut at 60 s, or
+    // its hundreds of attempts would keep the suite (and the cores) busy for hours.
+    #![proptest_config(ProptestConfig {
+        cases: 96,
+        max_shrink_time: 60_000,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn plots_of_any_table_and_points_end_in_a_plot_or_a_one_line_error(

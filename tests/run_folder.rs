@@ -134,6 +134,37 @@ fn two_runs_started_together_in_one_folder_never_mix_their_files() {
             "pair {pair}: the CSV ends at {t} s, the summary says {duration} s"
         );
     }
+    // Runs started together rarely commit at the same moment; one started while the other
+    // writes always meets it, and must be refused.
+    let mut long = Command::new(env!("CARGO_BIN_EXE_twmr"))
+        .args(["run", "scenes/circle.toml", "--no-rrd", "--out", out])
+        .args(["--set", "duration=60"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while !names(&dir).iter().any(|n| n.ends_with(".partial")) {
+        assert!(std::time::Instant::now() < deadline, "{:?}", names(&dir));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let second = twmr(&[
+        "run",
+        "scenes/circle.toml",
+        "--no-rrd",
+        "--out",
+        out,
+        "--set",
+        "duration=1",
+    ]);
+    let err = stderr(&second);
+    let still_writing = long.try_wait().unwrap().is_none();
+    let _ = long.kill();
+    let _ = long.wait();
+    if still_writing {
+        assert_eq!(second.status.code(), Some(2), "{err}");
+        assert!(err.contains("is being written by another process"), "{err}");
+    }
 }
 
 #[test]
