@@ -131,3 +131,112 @@ fn an_override_with_a_newline_is_one_line_error() {
     assert_eq!(e.lines().count(), 1, "{e}");
     assert!(e.contains("control characters"), "{e}");
 }
+
+/// Bytes a mesh file might hold: anything, or an STL or OBJ of arbitrary numbers (NaN, ±∞,
+/// huge, tiny, subnormal) in a valid layout.
+fn mesh_bytes_strategy() -> impl Strategy<Value = (&'static str, Vec<u8>)> {
+    let number = prop_oneof![
+        any::<f32>(),
+        Just(f32::NAN),
+        Just(f32::INFINITY),
+        Just(f32::NEG_INFINITY),
+        Just(3e38f32),
+        Just(1e-38f32),
+        Just(0.0f32),
+        -1.0f32..1.0,
+    ];
+    let vertices = prop::collection::vec([number.clone(), number.clone(), number], 0..24);
+    prop_oneof![
+        prop::collection::vec(any::<u8>(), 0..300).prop_map(|b| ("stl", b)),
+        prop::collection::vec(any::<u8>(), 0..300).prop_map(|b| ("obj", b)),
+        vertices.clone().prop_map(|v| {
+            let triangles = v.len() / 3;
+            let mut bytes = vec![0u8; 80];
+            bytes.extend((triangles as u32).to_le_bytes());
+            for t in v.chunks_exact(3) {
+                bytes.extend([0u8; 12]);
+                bytes.extend(t.iter().flatten().flat_map(|c| c.to_le_bytes()));
+                bytes.extend([0u8; 2]);
+            }
+            ("stl", bytes)
+        }),
+        vertices.clone().prop_map(|v| {
+            let mut text = String::from("solid fuzz\n");
+            for t in v.chunks_exact(3) {
+                text.push_str("facet normal 0 0 0\nouter loop\n");
+                for p in t {
+                    text.push_str(&format!("vertex {:e} {:e} {:e}\n", p[0], p[1], p[2]));
+                }
+                text.push_str("endloop\nendfacet\n");
+            }
+            ("stl", (text + "endsolid fuzz\n").into_bytes())
+        }),
+        (
+            vertices,
+            prop::collection::vec([0usize..30, 0usize..30, 0usize..30], 0..12)
+        )
+            .prop_map(|(v, faces)| {
+                let mut text = String::from("mtllib /dev/zero\n");
+                for p in &v {
+                    text.push_str(&format!("v {:e} {:e} {:e}\n", p[0], p[1], p[2]));
+                }
+                for f in faces {
+                    text.push_str(&format!("f {} {} {}\n", f[0], f[1], f[2]));
+                }
+                ("obj", text.into_bytes())
+            }),
+    ]
+}
+
+/// A `<mesh scale>` factor from anywhere: NaN, ±∞, 0, tiny, huge, or ordinary.
+fn scale_strategy() -> impl Strategy<Value = String> {
+    prop_oneof![
+        3 => Just("1".to_string()),
+        1 => any::<f64>().prop_map(|v| format!("{v:e}")),
+        1 => prop::sample::select(vec!["nan", "inf", "-inf", "0", "1e-30", "1e30", "-0.001"])
+            .prop_map(str::to_string),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mesh_files_never_panic_the_loader(
+        (extension, bytes) in mesh_bytes_strategy(),
+        scale in [scale_strategy(), scale_strategy(), scale_strategy()],
+    ) {
+        let dir = tempfile::tempdir().unwrap();
+        let meshes = dir.path().join("bot").join("meshes");
+        std::fs::create_dir_all(&meshes).unwrap();
+        std::fs::write(meshes.join(format!("m.{extension}")), &bytes).unwrap();
+        let filename = format!("package://bot/meshes/m.{extension}");
+        let scale = scale.join(" ");
+        let mesh = format!(r#"<geometry><mesh filename="{filename}" scale="{scale}"/></geometry>"#);
+        // Next to the chassis' own visual and collision (the first of each in the file).
+        let urdf_text = std::fs::read_to_string("robots/twmr.urdf")
+            .unwrap()
+            .replacen("<visual>", &format!("<visual>{mesh}</visual><visual>"), 1)
+            .replacen("<collision>", &format!("<collision>{mesh}</collision><collision>"), 1);
+        let urdf = dir.path().join("r.urdf");
+        std::fs::write(&urdf, urdf_text).unwrap();
+        let mut scene = common::scene("scenes/circle.toml", &[]);
+        scene.robot.package_dirs = vec![dir.path().to_path_buf()];
+        match RobotModel::load(&scene.robot, &urdf) {
+            Ok(model) => {
+                // A hull was made: finite, bounded.
+                for c in &model.bodies[0].colliders {
+                    if let twmr_sim::robot::Shape::ConvexHull { points } = &c.shape {
+                        prop_assert!(points.len() <= twmr_sim::robot::HULL_VERTEX_LIMIT);
+                        prop_assert!(points.iter().all(|p| p.iter().all(|v| v.is_finite())));
+                    }
+                }
+            }
+            Err(e) => {
+                let message = e.to_string();
+                prop_assert_eq!(message.lines().count(), 1, "{}", message);
+                prop_assert!(message.contains("r.urdf") && message.contains(&filename), "{}", message);
+            }
+        }
+    }
+}

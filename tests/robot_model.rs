@@ -495,7 +495,7 @@ fn obj_collision_meshes_become_hulls_and_unusable_ones_are_named_errors() {
     for (file, expected) in [
         (
             "package://other/meshes/missing.stl",
-            "is not found: expected an STL or OBJ",
+            "is not found (package://",
         ),
         (
             "package://other/meshes/skid.dae",

@@ -100,7 +100,7 @@ pub enum UrdfProblem {
     )]
     CasterIsNotACaster(String),
     /// A rigid body with no `<inertial>` mass.
-    #[error("body `{body}` has no mass (links {}): give it an <inertial>", .links.join(", "))]
+    #[error("body `{body}` has no mass (links {}): give it an <inertial> of at least 1e-6 kg", .links.join(", "))]
     Massless {
         /// The body (its first link).
         body: String,

@@ -1,13 +1,18 @@
 //! URDF links merged into rigid bodies: masses and inertias combined about the common COM,
 //! collision and visual shapes carried over as primitives.
 
+use std::cell::{Cell, RefCell};
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 use super::error::UrdfProblem;
+use super::hull::{self, HullInput, check_scale};
+use super::mesh::{self, MeshFormat, read_mesh};
 use super::model::parallel_axis;
+use super::resolve::MeshResolver;
 use super::{BodyModel, ColliderModel, MeshFile, Shape, VisualGeometry, VisualModel};
 
 pub(super) fn rgba(c: &[f64; 4]) -> [f32; 4] {
@@ -103,7 +108,7 @@ impl BodyBuilder {
         link: &urdf_rs::Link,
         pose_in_body: &Isometry3<f64>,
         materials: &HashMap<&str, [f32; 4]>,
-        meshes: &MeshResolver,
+        meshes: &Meshes,
         warnings: &mut Vec<String>,
     ) -> Result<(), UrdfProblem> {
         self.model.links.push(link.name.clone());
@@ -120,9 +125,21 @@ impl BodyBuilder {
                 expected: "a finite mass ≥ 0 kg",
             });
         }
+        let i = &inertial.inertia;
+        let tensor = [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz];
+        if mass == 0.0 && tensor.iter().any(|v| *v != 0.0) {
+            // An <inertial> stating a tensor but no mass: the tensor would be dropped silently
+            // (a chassis of 0 kg, its 8 kg's inertia lost).
+            return Err(UrdfProblem::Unphysical {
+                element,
+                what: "<mass>",
+                value: mass.to_string(),
+                expected: "a mass > 0 kg for a link with an <inertia> (a link without mass \
+                           has no inertia)",
+            });
+        }
         if mass > 0.0 {
             let frame = pose_in_body * origin(&inertial.origin)?;
-            let i = &inertial.inertia;
             let local = Matrix3::new(
                 i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
             );
@@ -152,13 +169,19 @@ impl BodyBuilder {
                 None => match &c.geometry {
                     urdf_rs::Geometry::Mesh { filename, scale } => {
                         let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
-                        mesh_hull(filename, &scale, meshes).map_err(|problem| {
-                            UrdfProblem::CollisionMesh {
+                        let mut warn = |w: String| {
+                            warnings.push(format!(
+                                "link `{}`: collision mesh `{filename}`: {w}",
+                                link.name
+                            ))
+                        };
+                        meshes
+                            .hull(filename, &scale, &mut warn)
+                            .map_err(|problem| UrdfProblem::CollisionMesh {
                                 link: link.name.clone(),
                                 filename: filename.clone(),
                                 problem,
-                            }
-                        })?
+                            })?
                     }
                     _ => continue,
                 },
@@ -195,19 +218,18 @@ impl BodyBuilder {
             let urdf_rs::Geometry::Mesh { filename, scale } = &v.geometry else {
                 continue;
             };
-            match meshes.resolve_drawable(filename) {
-                Some(path) => self.model.visuals.push(VisualModel {
+            let scale = scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0));
+            match meshes.visual(filename, &scale) {
+                Ok(mesh) => self.model.visuals.push(VisualModel {
                     link: link.name.clone(),
                     pose,
-                    geometry: VisualGeometry::Mesh(MeshFile {
-                        path,
-                        scale: scale.map_or(Vector3::repeat(1.0), |s| Vector3::from(s.0)),
-                    }),
+                    geometry: VisualGeometry::Mesh(mesh),
                     rgba: color,
                 }),
-                None => {
+                Err(problem) => {
                     warnings.push(format!(
-                        "link `{}`: mesh `{filename}` not found (robot.package_dirs, ROS_PACKAGE_PATH) or not STL/OBJ/glTF: showing its collision shapes instead",
+                        "link `{}`: visual mesh `{filename}` {problem}: showing its collision \
+                         shapes instead",
                         link.name
                     ));
                     for (shape, pose) in &collision_shapes {
@@ -241,135 +263,113 @@ impl BodyBuilder {
     }
 }
 
-/// The convex hull of a mesh collision shape (STL or OBJ, scaled), through parry3d; what is
-/// wrong with it otherwise.
-fn mesh_hull(filename: &str, scale: &Vector3<f64>, meshes: &MeshResolver) -> Result<Shape, String> {
-    let path = meshes.resolve(filename, |_| true).ok_or_else(|| {
-        "is not found: expected an STL or OBJ file (package:// through robot.package_dirs or \
-         ROS_PACKAGE_PATH, or a path relative to the URDF)"
-            .to_string()
-    })?;
-    let extension = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
-    let unreadable =
-        |e: &dyn std::fmt::Display| format!("({}) cannot be read: {e}", path.display());
-    let vertices: Vec<[f64; 3]> = match extension.as_str() {
-        "stl" => {
-            let mut file = std::fs::File::open(&path).map_err(|e| unreadable(&e))?;
-            let mesh = stl_io::read_stl(&mut file).map_err(|e| unreadable(&e))?;
-            mesh.vertices
-                .iter()
-                .map(|v| [v[0] as f64, v[1] as f64, v[2] as f64])
-                .collect()
-        }
-        "obj" => {
-            let (models, _materials) =
-                tobj::load_obj(&path, &tobj::LoadOptions::default()).map_err(|e| unreadable(&e))?;
-            models
-                .iter()
-                .flat_map(|m| m.mesh.positions.chunks_exact(3))
-                .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-                .collect()
-        }
-        other => {
-            return Err(format!(
-                "is a .{other} file: convex hulls are made from STL and OBJ meshes (convert it, \
-                 or give the link a primitive collision shape)"
-            ));
-        }
-    };
-    let points: Vec<parry3d::math::Vector> = vertices
-        .iter()
-        .map(|v| {
-            parry3d::math::Vector::new(
-                (v[0] * scale.x) as f32,
-                (v[1] * scale.y) as f32,
-                (v[2] * scale.z) as f32,
-            )
-        })
-        .collect();
-    let flat = || format!("({}) encloses no volume: expected a solid", path.display());
-    if points.len() < 4 {
-        return Err(flat());
-    }
-    let (hull, faces) = parry3d::transformation::convex_hull(&points);
-    // Volume from unit density; a coplanar mesh has a hull of no volume.
-    let volume = parry3d::shape::SharedShape::convex_hull(&hull)
-        .map_or(0.0, |h| h.mass_properties(1.0).mass());
-    if faces.is_empty() || volume.is_nan() || volume <= 1e-12 {
-        return Err(flat());
-    }
-    Ok(Shape::ConvexHull {
-        points: hull
-            .iter()
-            .map(|p| Vector3::new(p.x as f64, p.y as f64, p.z as f64))
-            .collect(),
-    })
+/// Most bytes of visual meshes a robot embeds in a recording (each visual counted once): past
+/// it, visuals are drawn as their link's collision shapes, with a warning.
+pub const VISUAL_MESH_BUDGET: u64 = 512 << 20;
+
+/// A visual mesh's format and bytes, read once and shared.
+type VisualBytes = (MeshFormat, Arc<Vec<u8>>);
+
+/// The meshes of one URDF: paths resolved inside the allowed folders ([`MeshResolver`]), each
+/// file read once, its bytes checked ([`super::mesh`]); collision points prepared once per file.
+pub(super) struct Meshes {
+    resolver: MeshResolver,
+    hull_inputs: RefCell<HashMap<PathBuf, Arc<HullInput>>>,
+    visuals: RefCell<HashMap<PathBuf, VisualBytes>>,
+    visual_bytes: Cell<u64>,
 }
 
-/// Finds the files of URDF mesh paths: `package://NAME/REST` in the scene's package
-/// directories, then `ROS_PACKAGE_PATH`'s (each a package named NAME, or a directory holding
-/// one); `file://PATH`; a plain path relative to the URDF. Only STL, OBJ, glTF and GLB (what
-/// Rerun's `Asset3D` draws), and never a path that leaves its package.
-#[derive(Debug, Clone)]
-pub(super) struct MeshResolver {
-    urdf_dir: PathBuf,
-    package_dirs: Vec<PathBuf>,
-}
-
-impl MeshResolver {
-    pub(super) fn new(urdf: &std::path::Path, package_dirs: &[PathBuf]) -> Self {
-        let mut dirs = package_dirs.to_vec();
-        if let Ok(ros) = std::env::var("ROS_PACKAGE_PATH") {
-            dirs.extend(ros.split(':').filter(|d| !d.is_empty()).map(PathBuf::from));
-        }
-        MeshResolver {
-            urdf_dir: urdf
-                .parent()
-                .unwrap_or(std::path::Path::new("."))
-                .to_path_buf(),
-            package_dirs: dirs,
+impl Meshes {
+    pub(super) fn new(resolver: MeshResolver) -> Self {
+        Meshes {
+            resolver,
+            hull_inputs: RefCell::default(),
+            visuals: RefCell::default(),
+            visual_bytes: Cell::new(0),
         }
     }
 
-    /// A mesh Rerun can draw.
-    pub(super) fn resolve_drawable(&self, filename: &str) -> Option<PathBuf> {
-        self.resolve(filename, |p| {
-            p.extension().and_then(|e| e.to_str()).is_some_and(|e| {
-                matches!(
-                    e.to_ascii_lowercase().as_str(),
-                    "stl" | "obj" | "gltf" | "glb"
-                )
-            })
-        })
-    }
-
-    /// The first file `filename` names that `accept`s.
-    pub(super) fn resolve(
+    /// The convex hull of a mesh collision shape (STL or OBJ, scaled), bounded in work; what
+    /// is wrong with it otherwise. A thinned mesh adds a warning with the counts.
+    fn hull(
         &self,
         filename: &str,
-        accept: impl Fn(&std::path::Path) -> bool,
-    ) -> Option<PathBuf> {
-        // Inside `root`, after following `..` and links.
-        let within = |root: &std::path::Path, rest: &str| -> Option<PathBuf> {
-            let root = root.canonicalize().ok()?;
-            let path = root.join(rest).canonicalize().ok()?;
-            (path.starts_with(&root) && path.is_file() && accept(&path)).then_some(path)
+        scale: &Vector3<f64>,
+        warn: &mut dyn FnMut(String),
+    ) -> Result<Shape, String> {
+        check_scale(scale)?;
+        let path = self.resolver.resolve(filename)?;
+        match MeshFormat::from_name(&path) {
+            Some(MeshFormat::Stl | MeshFormat::Obj) => {}
+            _ => {
+                return Err(format!(
+                    "({}) is not an .stl or .obj file: convex hulls are made from STL and OBJ \
+                     meshes (convert it, or give the link a primitive collision shape)",
+                    path.display()
+                ));
+            }
+        }
+        let cached = self.hull_inputs.borrow().get(&path).cloned();
+        let input = match cached {
+            Some(input) => input,
+            None => {
+                let (format, bytes) = read_mesh(&path)?;
+                let at = |e: String| format!("({}) {e}", path.display());
+                let points = mesh::vertices(format, &bytes).map_err(at)?;
+                drop(bytes);
+                let input = Arc::new(hull::prepare(&points).map_err(at)?);
+                self.hull_inputs
+                    .borrow_mut()
+                    .insert(path.clone(), input.clone());
+                input
+            }
         };
-        if let Some(rest) = filename.strip_prefix("package://") {
-            let (name, rest) = rest.split_once('/')?;
-            return self.package_dirs.iter().find_map(|dir| {
-                let named = dir.file_name().is_some_and(|n| n == name);
-                (if named { within(dir, rest) } else { None })
-                    .or_else(|| within(&dir.join(name), rest))
-            });
+        let (points, full) = hull::convex_hull(&input.points, scale)
+            .map_err(|e| format!("({}) {e}", path.display()))?;
+        if input.points.len() < input.distinct || full > points.len() {
+            warn(format!(
+                "{} vertices ({} distinct) thinned to {} for the convex hull, which keeps {} of \
+                 its {full} vertices (budgets: {} points, {} hull vertices)",
+                input.read,
+                input.distinct,
+                input.points.len(),
+                points.len(),
+                hull::POINT_BUDGET,
+                hull::HULL_VERTEX_LIMIT
+            ));
         }
-        if let Some(path) = filename.strip_prefix("file://") {
-            let path = PathBuf::from(path);
-            return (path.is_file() && accept(&path)).then_some(path);
+        Ok(Shape::ConvexHull { points })
+    }
+
+    /// A visual mesh Rerun can draw, its bytes read and checked: the file recorded is the one
+    /// checked. Why not otherwise.
+    fn visual(&self, filename: &str, scale: &Vector3<f64>) -> Result<MeshFile, String> {
+        check_scale(scale)?;
+        let path = self.resolver.resolve(filename)?;
+        let cached = self.visuals.borrow().get(&path).cloned();
+        let (format, contents) = match cached {
+            Some(read) => read,
+            None => {
+                let (format, bytes) = read_mesh(&path)?;
+                let read = (format, Arc::new(bytes));
+                self.visuals.borrow_mut().insert(path.clone(), read.clone());
+                read
+            }
+        };
+        let total = self.visual_bytes.get() + contents.len() as u64;
+        if total > VISUAL_MESH_BUDGET {
+            return Err(format!(
+                "({}) would bring the visual meshes to {total} bytes: expected at most \
+                 {VISUAL_MESH_BUDGET} in a recording",
+                path.display()
+            ));
         }
-        within(&self.urdf_dir, filename)
+        self.visual_bytes.set(total);
+        Ok(MeshFile {
+            path,
+            scale: *scale,
+            format,
+            contents,
+        })
     }
 }

@@ -3,14 +3,20 @@
 //! torque limiter, the analytic models and the recording's geometry.
 
 mod error;
+mod hull;
 mod links;
 mod loads;
+mod mesh;
 mod model;
+mod resolve;
 mod spec;
 mod urdf;
 
 pub use error::{RobotError, UrdfProblem};
+pub use hull::{HULL_VERTEX_LIMIT, POINT_BUDGET};
+pub use links::VISUAL_MESH_BUDGET;
 pub use loads::LoadModel;
+pub use mesh::MeshFormat;
 pub use model::{
     BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, Side,
     VisualGeometry, VisualModel, WheelModel,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
-use super::LoadModel;
+use super::{LoadModel, MeshFormat};
 
 /// A collision or visual primitive, in the URDF's conventions (cylinder axis along local z).
 #[derive(Debug, Clone, PartialEq)]
@@ -119,13 +119,29 @@ pub enum VisualGeometry {
     Mesh(MeshFile),
 }
 
-/// A mesh file of a visual.
-#[derive(Debug, Clone)]
+/// A mesh file of a visual, read and checked when the robot is loaded.
+#[derive(Clone)]
 pub struct MeshFile {
-    /// The file, resolved (`package://` through the scene's package directories).
+    /// The file, resolved (`package://` through the scene's package directories) and
+    /// canonical: inside its package, the URDF's folder or a package directory.
     pub path: PathBuf,
     /// The URDF `scale` per axis.
     pub scale: Vector3<f64>,
+    /// Its format, as its bytes show it.
+    pub format: MeshFormat,
+    /// Its bytes as read and checked: what a recording embeds.
+    pub contents: std::sync::Arc<Vec<u8>>,
+}
+
+impl std::fmt::Debug for MeshFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MeshFile")
+            .field("path", &self.path)
+            .field("scale", &self.scale)
+            .field("format", &self.format)
+            .field("bytes", &self.contents.len())
+            .finish()
+    }
 }
 
 /// One rigid body of the robot: a link and everything fixed to it.

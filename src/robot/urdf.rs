@@ -11,7 +11,8 @@ use std::path::Path;
 use nalgebra::{Isometry3, Unit, Vector3};
 
 use super::error::{RobotError, UrdfProblem};
-use super::links::{BodyBuilder, MeshResolver, pose, rgba, wheel_size};
+use super::links::{BodyBuilder, Meshes, pose, rgba, wheel_size};
+use super::resolve::MeshResolver;
 use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, Side, WheelModel};
 
 impl RobotModel {
@@ -21,8 +22,7 @@ impl RobotModel {
             path: urdf_path.to_path_buf(),
             problem: UrdfProblem::Read(message),
         };
-        let text =
-            crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
+        let text = crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
         let depth = xml_depth(&text);
         if depth > MAX_XML_DEPTH {
             return Err(read_error(format!(
@@ -47,7 +47,7 @@ impl RobotModel {
         let reader = UrdfReader::new(
             robot,
             spec,
-            MeshResolver::new(urdf_path, &spec.package_dirs),
+            Meshes::new(MeshResolver::new(urdf_path, &spec.package_dirs)),
         );
         reader.check_tree().map_err(error)?;
         reader.check_names().map_err(error)?;
@@ -80,6 +80,9 @@ impl RobotModel {
         })
     }
 }
+
+/// Smallest mass of a rigid body (kg): lighter, it is taken for massless.
+const MIN_BODY_MASS: f64 = 1e-6;
 
 /// Deepest element nesting a URDF may have (a robot's is a handful): the XML parser recurses,
 /// and a file nested 100 000 deep would overflow the stack.
@@ -152,14 +155,14 @@ struct UrdfReader<'a> {
     spec: &'a RobotSpec,
     links: HashMap<&'a str, &'a urdf_rs::Link>,
     materials: HashMap<&'a str, [f32; 4]>,
-    meshes: MeshResolver,
+    meshes: Meshes,
 }
 
 /// Wheel joint name → index of the body it starts.
 type WheelBodies<'a> = HashMap<&'a str, usize>;
 
 impl<'a> UrdfReader<'a> {
-    fn new(robot: &'a urdf_rs::Robot, spec: &'a RobotSpec, meshes: MeshResolver) -> Self {
+    fn new(robot: &'a urdf_rs::Robot, spec: &'a RobotSpec, meshes: Meshes) -> Self {
         UrdfReader {
             robot,
             spec,
@@ -356,7 +359,11 @@ impl<'a> UrdfReader<'a> {
             }
         }
         let bodies: Vec<BodyModel> = bodies.into_iter().map(BodyBuilder::finish).collect();
-        if let Some(b) = bodies.iter().find(|b| b.mass <= 0.0) {
+        // Rapier computes in f32: a mass it would round to 0 is no mass.
+        if let Some(b) = bodies
+            .iter()
+            .find(|b| b.mass.is_nan() || b.mass < MIN_BODY_MASS)
+        {
             return Err(UrdfProblem::Massless {
                 body: b.name.clone(),
                 links: b.links.clone(),

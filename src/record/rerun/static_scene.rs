@@ -207,7 +207,6 @@ fn log_visual(
     match geometry {
         VisualGeometry::Shape(shape) => log_shape(stream, entity, shape, pose, color),
         VisualGeometry::Mesh(mesh) => {
-            use anyhow::Context;
             stream.log_static(
                 entity,
                 &rerun::Transform3D::from_translation_rotation_scale(
@@ -216,9 +215,13 @@ fn log_visual(
                     rerun::Scale3D::from(p3(&mesh.scale)),
                 ),
             )?;
-            let asset = rerun::Asset3D::from_file_path(&mesh.path)
-                .with_context(|| format!("cannot read mesh {}", mesh.path.display()))?
-                .with_albedo_factor(color.0);
+            // The bytes read and checked when the robot was loaded, not the file again: what is
+            // embedded is what was checked.
+            let asset = rerun::Asset3D::from_file_contents(
+                mesh.contents.as_ref().clone(),
+                Some(rerun::components::MediaType::from(mesh.format.media_type())),
+            )
+            .with_albedo_factor(color.0);
             stream.log_static(entity, &asset)?;
             Ok(())
         }
