@@ -135,15 +135,16 @@ fn an_override_with_a_newline_is_one_line_error() {
 /// Bytes a mesh file might hold: anything, or an STL or OBJ of arbitrary numbers (NaN, ±∞,
 /// huge, tiny, subnormal) in a valid layout.
 fn mesh_bytes_strategy() -> impl Strategy<Value = (&'static str, Vec<u8>)> {
+    // Mostly ordinary numbers, so that a mesh often gets as far as its hull.
     let number = prop_oneof![
-        any::<f32>(),
-        Just(f32::NAN),
-        Just(f32::INFINITY),
-        Just(f32::NEG_INFINITY),
-        Just(3e38f32),
-        Just(1e-38f32),
-        Just(0.0f32),
-        -1.0f32..1.0,
+        1 => any::<f32>(),
+        1 => Just(f32::NAN),
+        1 => Just(f32::INFINITY),
+        1 => Just(f32::NEG_INFINITY),
+        1 => Just(3e38f32),
+        1 => Just(1e-38f32),
+        1 => Just(0.0f32),
+        12 => -1.0f32..1.0,
     ];
     let vertices = prop::collection::vec([number.clone(), number.clone(), number], 0..24);
     prop_oneof![
