@@ -388,7 +388,7 @@ mod tests {
         check_derivatives(TrajectorySpec::Lissajous {
             center: [1.0, 0.0],
             amplitude: [10.0, 5.0],
-            // The paper writes 3.14, not π (DESIGN.md item 8).
+            // The paper writes 3.14, not π (docs/design.md#item-8).
             omega: [0.059_809_523_809_523_81, 0.119_619_047_619_047_62],
         });
     }
