@@ -506,7 +506,14 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 points,
                 only: Vec::new(),
             };
-            twmr_sim::plot::plot_table_to_output_file(&table, &spec, &out)?;
+            // A table that cannot be read as one (a device, too large, not text) is bad input.
+            twmr_sim::plot::plot_table_to_output_file(&table, &spec, &out).map_err(|e| {
+                if e.downcast_ref::<twmr_sim::input::InputError>().is_some() {
+                    BadInput(e).into()
+                } else {
+                    e
+                }
+            })?;
             eprintln!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }

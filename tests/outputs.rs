@@ -195,7 +195,7 @@ fn plot_refuses_other_extensions_infinite_points_and_unreadable_tables() {
     assert!(stderr(&out).contains("point `far`"), "{}", stderr(&out));
     // A device of endless zeros is no table (it filled the memory).
     let out = plot(Path::new("/dev/zero"), &svg, &[]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(stderr(&out).contains("it is a device, expected a regular file"));
     assert!(!svg.exists());
 }
