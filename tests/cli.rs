@@ -2,6 +2,8 @@
 
 mod common;
 
+use common::{listing, run_bounded, temp_dir};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -10,13 +12,6 @@ fn twmr(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("twmr runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 #[test]
@@ -447,27 +442,6 @@ fn a_killed_rerun_keeps_the_earlier_results() {
     for (f, old) in files.iter().zip(&before) {
         assert!(std::fs::read(dir.join(f)).unwrap() == *old, "{f} changed");
     }
-}
-
-/// Runs `command` to its end with output captured, failing the test if it takes longer than
-/// `limit`: a hang fails here, bounded by the harness.
-fn run_bounded(mut command: Command, limit: std::time::Duration) -> Output {
-    let child = command
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("starts");
-    common::output_within(child, limit)
-}
-
-/// The names in `dir`.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 /// `twmr ARGS` under a file-size limit of `kib` KiB, with SIGXFSZ ignored so that a write past

@@ -3,45 +3,19 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::Duration;
+use common::{listing as names, stderr, temp_dir};
 
-fn bounded(mut command: Command) -> Output {
-    let child = command
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starts");
-    common::output_within(child, Duration::from_secs(90))
+fn bounded(command: Command) -> Output {
+    common::run_bounded(command, Duration::from_secs(90))
 }
 
 fn twmr(args: &[&str]) -> Output {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_twmr"));
-    command.args(args);
-    bounded(command)
+    common::twmr_within(args, Duration::from_secs(90))
 }
 
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-folder-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
 
 #[test]
 fn a_run_whose_name_another_process_holds_in_the_folder_is_refused_and_writes_nothing() {

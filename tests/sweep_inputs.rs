@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::stderr;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -26,10 +28,6 @@ fn twmr_in(cwd: &Path, args: &[&str]) -> Output {
 
 fn twmr(args: &[&str]) -> Output {
     twmr_in(Path::new(env!("CARGO_MANIFEST_DIR")), args)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// A copy of the circle scene and its robot in `dir` (`scenes/circle.toml`,

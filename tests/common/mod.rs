@@ -100,3 +100,49 @@ pub fn send_signal(pid: u32, signal: &str) {
         .expect("kill runs");
     assert!(sent.success(), "kill -{signal} {pid}");
 }
+
+/// `command` run to its end within `limit`, stdin closed, stdout and stderr captured: a hang
+/// fails the test instead of stalling the suite.
+pub fn run_bounded(
+    mut command: std::process::Command,
+    limit: std::time::Duration,
+) -> std::process::Output {
+    use std::process::Stdio;
+    let child = command
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    output_within(child, limit)
+}
+
+/// `twmr ARGS`, bounded at `limit`.
+pub fn twmr_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_twmr"));
+    command.args(args);
+    run_bounded(command, limit)
+}
+
+/// A fresh, empty temporary directory for the test `name` of this process.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The names in `dir`, sorted.
+pub fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// A process's stderr as text.
+pub fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
