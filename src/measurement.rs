@@ -1,7 +1,46 @@
 //! What the physics measures at one step: the port from [`crate::physics`] to the controller,
 //! the analytic models, the metrics and the recording. Poses refer to Q, the axle midpoint.
 
-use nalgebra::Vector3;
+use nalgebra::{Isometry3, Vector3};
+
+/// Which side of the robot a wheel is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// y = −a.
+    Right,
+    /// y = +a.
+    Left,
+}
+
+impl Side {
+    /// Both sides, in the order used for arrays everywhere: `[Right, Left]`.
+    pub const BOTH: [Side; 2] = [Side::Right, Side::Left];
+
+    /// The side of wheel `index` in `[right, left]` arrays.
+    pub fn of(index: usize) -> Side {
+        Side::BOTH[index]
+    }
+
+    /// The sign of its wheel's y in the robot frame: −1 on the right (y = −a), +1 on the left.
+    pub fn y_sign(self) -> f64 {
+        match self {
+            Side::Right => -1.0,
+            Side::Left => 1.0,
+        }
+    }
+
+    /// Lower-case name, for column and entity names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Right => "right",
+            Side::Left => "left",
+        }
+    }
+}
+
+/// World poses of the robot's rigid bodies, in [`crate::robot::RobotModel::bodies`] order
+/// (each body's frame, not its COM).
+pub type BodyPoses = Vec<Isometry3<f64>>;
 
 /// What the physics measures of one wheel at one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -2,14 +2,16 @@
 //! [`crate::sim::Simulation::step`] yields and the runner hands to every observer (metrics, the
 //! slip comparison, the CSV, the recording), and the [`Status`] a run ends with.
 
-use nalgebra::Isometry3;
 use serde::Serialize;
 
-use crate::analytic::AnalyticSample;
 use crate::artefacts::Artefacts;
-use crate::control::Command;
-use crate::measurement::Measurement;
+use crate::measurement::{BodyPoses, Measurement};
 use crate::trajectory::Reference;
+
+// What a sample carries from the controller and the analytic side: observers of the run reach
+// them through here, not through the boxes that make them.
+pub use crate::analytic::AnalyticSample;
+pub use crate::control::Command;
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -40,10 +42,6 @@ impl Status {
         }
     }
 }
-
-/// World poses of the robot's rigid bodies, in [`crate::robot::RobotModel::bodies`] order
-/// (each body's frame, not its COM).
-pub type BodyPoses = Vec<Isometry3<f64>>;
 
 /// Everything known at one physics step.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,6 +1,9 @@
 //! What counts as slip: the slip ratio κ and the "is slipping" test, written once and used by
 //! the physics' measurement, the analytic models, the metrics and the recording alike
-//! (`docs/design.md#slip-quantities`).
+//! (`docs/design.md#slip-quantities`), and when the paper says a wheel will slip: eq. (33)'s
+//! torque limit, shared by the `paper` limiter and the analytic side's paper criterion.
+
+use crate::robot::WheelModel;
 
 /// Slip-ratio denominator floor ε (m/s), so that a wheel at rest has κ = 0.
 pub const SLIP_RATIO_EPSILON: f64 = 1e-3;
@@ -60,6 +63,37 @@ impl SlipCriterion {
             self.threshold
         )
     }
+}
+
+/// The wheel parameters of eq. (33) (the limiter's and the paper criterion's), from the [`crate::robot::RobotModel`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WheelParams {
+    /// m_w (kg).
+    pub mass: f64,
+    /// R (m).
+    pub radius: f64,
+    /// I_wy (kg·m²).
+    pub spin_inertia: f64,
+}
+
+impl From<&WheelModel> for WheelParams {
+    fn from(w: &WheelModel) -> Self {
+        WheelParams {
+            mass: w.mass,
+            radius: w.radius,
+            spin_inertia: w.spin_inertia,
+        }
+    }
+}
+
+/// The paper's torque limit, eq. (33)–(35) exactly as printed (N·m):
+/// τ_max = μ_s N (m_w R² + 2 I_wy) / (m_w R), for μ_s `mu` and N `normal_force` (N).
+///
+/// NOTE: the only home of eq. (33): the `paper` limiter mode and the analytic side's "paper
+/// criterion" (slip when |τ| > τ_max) both call this.
+pub fn paper_limit(wheel: &WheelParams, mu: f64, normal_force: f64) -> f64 {
+    let (m_w, r, i_w) = (wheel.mass, wheel.radius, wheel.spin_inertia);
+    mu * normal_force * (m_w * r * r + 2.0 * i_w) / (m_w * r)
 }
 
 #[cfg(test)]

@@ -11,12 +11,12 @@ use nalgebra::{Vector2, Vector5};
 
 use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
-use crate::control::limiter::{WheelParams, paper_limit};
 use crate::initial::InitialState;
 use crate::measurement::Measurement;
 use crate::normal_force::NormalForces;
 use crate::robot::{LoadModel, RobotModel, WheelModel};
 use crate::slip::SlipCriterion;
+use crate::slip::{WheelParams, paper_limit};
 use crate::surface::{Friction, SurfaceMap};
 use crate::terrain::Terrain;
 

@@ -17,9 +17,10 @@ pub use lockstep::{AnalyticModels, AnalyticSample, measured_state};
 use nalgebra::{Matrix5, Vector5};
 use serde::{Deserialize, Serialize};
 
+use crate::measurement::Side;
 use crate::normal_force::NormalForceSource;
 use crate::param::ParamError;
-use crate::robot::{RobotModel, Side};
+use crate::robot::RobotModel;
 use crate::slip::SlipCriterion;
 
 /// The analytic models beside the physics (`[analytic]`; `twmr compare` turns them on).

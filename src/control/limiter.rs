@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::normal_force::NormalForceSource;
 use crate::param::{self, ParamError};
+use crate::slip::{WheelParams, paper_limit};
 
 /// How the torque limiter bounds each wheel's torque (`limiter.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -85,39 +86,8 @@ pub struct WheelLimitInput {
     pub spin_acceleration: f64,
 }
 
-/// Wheel parameters the limiter uses, from the [`crate::robot::RobotModel`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WheelParams {
-    /// m_w (kg).
-    pub mass: f64,
-    /// R (m).
-    pub radius: f64,
-    /// I_wy (kg·m²).
-    pub spin_inertia: f64,
-}
-
-impl From<&crate::robot::WheelModel> for WheelParams {
-    fn from(w: &crate::robot::WheelModel) -> Self {
-        WheelParams {
-            mass: w.mass,
-            radius: w.radius,
-            spin_inertia: w.spin_inertia,
-        }
-    }
-}
-
 /// The admissible torque interval of one wheel, `[lower, upper]` (N·m).
 pub type TorqueBounds = [f64; 2];
-
-/// The paper's torque limit, eq. (33)–(35) exactly as printed (N·m):
-/// τ_max = μ_s N (m_w R² + 2 I_wy) / (m_w R), for μ_s `mu` and N `normal_force` (N).
-///
-/// NOTE: the only home of eq. (33): the `paper` limiter mode and the analytic side's "paper
-/// criterion" (slip when |τ| > τ_max) both call this.
-pub fn paper_limit(wheel: &WheelParams, mu: f64, normal_force: f64) -> f64 {
-    let (m_w, r, i_w) = (wheel.mass, wheel.radius, wheel.spin_inertia);
-    mu * normal_force * (m_w * r * r + 2.0 * i_w) / (m_w * r)
-}
 
 /// The bounds the limiter puts on one wheel's torque.
 pub fn bounds(mode: LimiterMode, wheel: &WheelParams, input: &WheelLimitInput) -> TorqueBounds {

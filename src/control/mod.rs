@@ -10,12 +10,14 @@ pub mod velocity;
 use serde::{Deserialize, Serialize};
 
 use crate::measurement::Measurement;
+use crate::measurement::Side;
 use crate::normal_force::NormalForces;
 use crate::param::{self, ParamError};
-use crate::robot::{LoadModel, RobotModel, Side};
+use crate::robot::{LoadModel, RobotModel};
+use crate::slip::WheelParams;
 use crate::trajectory::Reference;
 use backstepping::{CommandLimits, CommandShaper, Gains, TrackingError, VelocityCommand};
-use limiter::{LimiterMode, LimiterParams, TorqueBounds, WheelLimitInput, WheelParams};
+use limiter::{LimiterMode, LimiterParams, TorqueBounds, WheelLimitInput};
 use velocity::{FopidGains, PaperGains, Plant, SmcGains, VelocityLaw, VelocityLoop, WheelEffort};
 
 /// The controller's parameters (`[controller]`): one flat table in the scene, each group owned

@@ -241,7 +241,7 @@ pub fn columns_of(value: &serde_json::Value) -> Vec<(String, &'static str, f64)>
         let unit = unit_of(name);
         match v {
             serde_json::Value::Array(pair) => {
-                for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
+                for (side, v) in crate::measurement::Side::BOTH.iter().zip(pair) {
                     out.push((format!("{name}_{}", side.name()), unit, number(v)));
                 }
             }

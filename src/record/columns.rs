@@ -1,9 +1,8 @@
 //! The per-sample quantities, named once: the CSV's columns and the recording's time series
 //! are both made from this table.
 
-use crate::analytic::AnalyticSample;
-use crate::robot::Side;
-use crate::sample::Sample;
+use crate::measurement::Side;
+use crate::sample::{AnalyticSample, Sample};
 
 /// How a column reads its value from a sample.
 #[derive(Clone, Copy)]

@@ -18,7 +18,7 @@ pub use links::VISUAL_MESH_BUDGET;
 pub use loads::LoadModel;
 pub use mesh::MeshFormat;
 pub use model::{
-    BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, Side,
-    VisualGeometry, VisualModel, WheelModel,
+    BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, VisualGeometry,
+    VisualModel, WheelModel,
 };
 pub use spec::{RobotSpec, WheelShape};

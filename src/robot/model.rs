@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
 use super::{LoadModel, MeshFormat};
+use crate::measurement::Side;
 
 /// A collision or visual primitive, in the URDF's conventions (cylinder axis along local z).
 #[derive(Debug, Clone, PartialEq)]
@@ -163,41 +164,6 @@ pub struct BodyModel {
     pub colliders: Vec<ColliderModel>,
     /// Visual shapes.
     pub visuals: Vec<VisualModel>,
-}
-
-/// Which side of the robot a wheel is on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Side {
-    /// y = −a.
-    Right,
-    /// y = +a.
-    Left,
-}
-
-impl Side {
-    /// Both sides, in the order used for arrays everywhere: `[Right, Left]`.
-    pub const BOTH: [Side; 2] = [Side::Right, Side::Left];
-
-    /// The side of wheel `index` in `[right, left]` arrays.
-    pub fn of(index: usize) -> Side {
-        Side::BOTH[index]
-    }
-
-    /// The sign of its wheel's y in the robot frame: −1 on the right (y = −a), +1 on the left.
-    pub fn y_sign(self) -> f64 {
-        match self {
-            Side::Right => -1.0,
-            Side::Left => 1.0,
-        }
-    }
-
-    /// Lower-case name, for column and entity names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Side::Right => "right",
-            Side::Left => "left",
-        }
-    }
 }
 
 /// A driven wheel.

@@ -13,7 +13,8 @@ use nalgebra::{Isometry3, Unit, Vector3};
 use super::error::{RobotError, UrdfProblem};
 use super::links::{BodyBuilder, Meshes, pose, rgba, wheel_size};
 use super::resolve::MeshResolver;
-use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, Side, WheelModel};
+use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, WheelModel};
+use crate::measurement::Side;
 
 impl RobotModel {
     /// Reads the URDF of `spec` (its path already resolved) and identifies the wheels and caster.

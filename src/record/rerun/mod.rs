@@ -16,7 +16,8 @@ use rerun::{Color, RecordingStream, TimeColumn};
 
 use super::RecordParams;
 use super::columns::{Column, columns_with};
-use crate::robot::{CHASSIS, RobotModel, Side};
+use crate::measurement::Side;
+use crate::robot::{CHASSIS, RobotModel};
 use crate::sample::Sample;
 use crate::surface::SurfaceMap;
 use crate::trajectory::Trajectory;
