@@ -14,7 +14,6 @@ use crate::robot::RobotModel;
 use crate::runner::{RunOptions, run_scene};
 use crate::scene::Scene;
 use crate::sim::Simulation;
-use crate::surface::SurfaceMap;
 
 /// Throughput of one configuration.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -105,8 +104,8 @@ fn measure(
 }
 
 /// Steps a simulation to its end; returns the physics steps taken.
-fn run_closed_loop(scene: &Scene, model: &RobotModel, surface: &SurfaceMap) -> usize {
-    let mut sim = Simulation::new(scene, model, surface);
+fn run_closed_loop(scene: &Scene, model: &RobotModel) -> usize {
+    let mut sim = Simulation::new(scene, model);
     while sim.step().is_some() {}
     sim.steps_taken()
 }
@@ -114,15 +113,11 @@ fn run_closed_loop(scene: &Scene, model: &RobotModel, surface: &SurfaceMap) -> u
 /// Runs the five measurements, each the best of `repeat`.
 pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result<BenchReport> {
     let steps = scene.total_steps();
-    let surface = SurfaceMap::new(&scene.ground);
     let raw = measure("raw Rapier stepping", repeat, || {
         let mut world = World::new(
-            model,
-            &surface,
-            &crate::terrain::Terrain::new(&surface, scene.physics.gravity),
+            &Simulation::setup(scene, model),
             &scene.robot,
             &scene.physics,
-            &scene.initial,
         );
         for _ in 0..steps {
             world.step_raw();
@@ -130,12 +125,12 @@ pub fn bench(scene: &Scene, model: &RobotModel, repeat: usize) -> anyhow::Result
         Ok(steps)
     })?;
     let closed_loop = measure("closed loop (physics + sensing + control)", repeat, || {
-        Ok(run_closed_loop(scene, model, &surface))
+        Ok(run_closed_loop(scene, model))
     })?;
     let mut with_analytic = scene.clone();
     with_analytic.analytic.enabled = true;
     let analytic = measure("closed loop + analytic twin and predictor", repeat, || {
-        Ok(run_closed_loop(&with_analytic, model, &surface))
+        Ok(run_closed_loop(&with_analytic, model))
     })?;
     let dir = tempfile::tempdir().map_err(|e| anyhow::anyhow!("cannot create a temp dir: {e}"))?;
     let rrd_only = RunOptions {

@@ -7,7 +7,7 @@
 //! recorded for the Rerun viewer.
 //!
 //! The data flow of one run, one module per box (see `docs/design.md#data-flow`):
-//! [`scene`] → [`robot`], [`surface`], [`trajectory`] → [`physics`] ⇄ [`control`] (and
+//! [`scene`] → [`robot`], [`ground`], [`trajectory`] → [`physics`] ⇄ [`control`] (and
 //! [`analytic`] beside them) → [`sim`] → [`sample::Sample`]s → [`metrics`] and [`record`] →
 //! [`summary`]; [`runner`] does one run with its outputs, [`experiment`] many.
 //!
@@ -29,16 +29,16 @@ pub mod slip;
 // The boxes of the data flow.
 pub mod analytic;
 pub mod control;
+pub mod ground;
 pub mod physics;
 pub mod robot;
-pub mod surface;
-pub mod terrain;
 pub mod trajectory;
 
 // The loop and its observers.
 pub mod metrics;
 pub mod record;
 pub mod sample;
+pub mod setup;
 pub mod sim;
 pub mod summary;
 

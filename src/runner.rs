@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 
+use crate::ground::Ground;
 use crate::metrics::{Metrics, SlipComparison};
 use crate::output::{PartialFile, RunLock, commit_run, remove_dead_partials};
 use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
@@ -16,7 +17,6 @@ use crate::sample::{Sample, Status};
 use crate::scene::Scene;
 use crate::sim::Simulation;
 use crate::summary::Summary;
-use crate::surface::SurfaceMap;
 use crate::trajectory::Trajectory;
 
 /// What to write, and where.
@@ -150,7 +150,7 @@ impl Recorders {
     fn open(
         scene: &Scene,
         model: &RobotModel,
-        surface: &SurfaceMap,
+        ground: &Ground,
         options: &RunOptions,
         paths: &OutputPaths,
     ) -> anyhow::Result<Self> {
@@ -175,7 +175,7 @@ impl Recorders {
                 &sinks,
                 &recording_setup(scene),
                 model,
-                surface,
+                ground,
             )?)
         } else {
             None
@@ -281,9 +281,8 @@ pub fn run_scene(
     // (`output::commit_run`): an earlier run's results stay until this run's are complete,
     // and a run that fails leaves them as they were.
 
-    let surface = SurfaceMap::new(&scene.ground);
-    let mut sim = Simulation::new(scene, model, &surface);
-    let mut recorders = Recorders::open(scene, model, &surface, options, &paths)?;
+    let mut sim = Simulation::new(scene, model);
+    let mut recorders = Recorders::open(scene, model, sim.ground(), options, &paths)?;
     let total_steps = sim.total_steps();
     let mut metrics = Metrics::new(scene.physics.dt);
     let mut comparison = scene
@@ -362,8 +361,7 @@ pub fn run_scene(
 /// no files. The same simulation and metrics as [`run_scene`], so its summary is the one
 /// `twmr run --no-rrd --no-csv` writes; a tune scores its candidates with it.
 pub fn score_scene(scene: &Scene, model: &RobotModel, interrupt: &AtomicBool) -> Summary {
-    let surface = SurfaceMap::new(&scene.ground);
-    let mut sim = Simulation::new(scene, model, &surface);
+    let mut sim = Simulation::new(scene, model);
     let mut metrics = Metrics::new(scene.physics.dt);
     let status = sim.run(
         interrupt,

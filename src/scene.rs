@@ -13,13 +13,13 @@ use serde::{Deserialize, Serialize};
 use crate::analytic::AnalyticParams;
 use crate::control::ControllerParams;
 use crate::control::limiter::LimiterParams;
+use crate::ground::GroundSpec;
 use crate::initial::InitialState;
 use crate::input::shorten;
 use crate::param::{self, ParamError};
 use crate::physics::PhysicsParams;
 use crate::record::RecordParams;
 use crate::robot::RobotSpec;
-use crate::surface::GroundSpec;
 use crate::trajectory::TrajectorySpec;
 
 /// A scene error: always names the file, and the key where one is at fault. A key is shown

@@ -5,20 +5,21 @@
 //! Deterministic: no clocks, no randomness, no parallelism inside a run. The same scene gives
 //! bit-identical samples on one machine.
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::analytic::AnalyticModels;
 use crate::artefacts::Artefacts;
 use crate::control::{Command, Controller};
+use crate::ground::Ground;
 use crate::measurement::Measurement;
 use crate::measurement::Side;
 use crate::physics::{PhysicsParams, World};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
 use crate::scene::Scene;
+use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
-use crate::surface::SurfaceMap;
-use crate::terrain::Terrain;
 use crate::trajectory::Trajectory;
 
 /// A run of one scene, stepped by [`Simulation::step`] or driven by [`Simulation::run`].
@@ -29,7 +30,7 @@ pub struct Simulation {
     analytic: Option<AnalyticModels>,
     physics: PhysicsParams,
     slip: SlipCriterion,
-    ground: SurfaceMap,
+    ground: Arc<Ground>,
     steps_per_control: usize,
     total_steps: usize,
     step: usize,
@@ -41,51 +42,34 @@ pub struct Simulation {
 }
 
 impl Simulation {
+    /// The setup of a run of `scene` with the robot `model` (loaded once from the scene's
+    /// URDF): its ground, start, loads and definition of slip, built once.
+    pub fn setup<'a>(scene: &Scene, model: &'a RobotModel) -> RunSetup<'a> {
+        RunSetup::new(
+            model,
+            Ground::new(&scene.ground, scene.physics.gravity),
+            scene.initial.clone(),
+            scene.physics.lateral_stiffness_per_load,
+            scene.physics.slip_criterion(),
+        )
+    }
+
     /// Sets up the world, controller and (if the scene asks) the analytic models of a scene,
-    /// for the robot `model` on the ground `surface` (both built once from the scene).
-    pub fn new(scene: &Scene, model: &RobotModel, surface: &SurfaceMap) -> Self {
+    /// for the robot `model` (loaded once from the scene's URDF), from one [`RunSetup`].
+    pub fn new(scene: &Scene, model: &RobotModel) -> Self {
         let steps_per_control = scene.steps_per_control();
         let control_dt = scene.physics.dt * steps_per_control as f64;
-        let slip = scene.physics.slip_criterion();
-        // The ground's shape and gravity, once, for the physics, the loads and the analytic
-        // models.
-        let terrain = Terrain::new(surface, scene.physics.gravity);
-        let loads = model
-            // Into the ground under the start: g cos α on a slope.
-            .load_model(terrain.gravity_at(scene.initial.x, scene.initial.y).1)
-            .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
+        let setup = Self::setup(scene, model);
         Simulation {
-            world: World::new(
-                model,
-                surface,
-                &terrain,
-                &scene.robot,
-                &scene.physics,
-                &scene.initial,
-            ),
-            controller: Controller::new(
-                model,
-                &scene.controller,
-                &scene.limiter,
-                loads,
-                control_dt,
-            ),
+            world: World::new(&setup, &scene.robot, &scene.physics),
+            controller: Controller::new(&setup, &scene.controller, &scene.limiter, control_dt),
             trajectory: Trajectory::new(&scene.trajectory),
             analytic: scene.analytic.enabled.then(|| {
-                AnalyticModels::new(
-                    model,
-                    surface,
-                    &terrain,
-                    loads,
-                    &scene.initial,
-                    &scene.analytic,
-                    scene.limiter.paper_normal_force,
-                    slip,
-                )
+                AnalyticModels::new(&setup, &scene.analytic, scene.limiter.paper_normal_force)
             }),
             physics: scene.physics.clone(),
-            slip,
-            ground: surface.clone(),
+            slip: setup.slip,
+            ground: setup.ground,
             steps_per_control,
             total_steps: scene.total_steps(),
             step: 0,
@@ -105,6 +89,11 @@ impl Simulation {
     /// Number of physics steps of the whole run.
     pub fn total_steps(&self) -> usize {
         self.total_steps
+    }
+
+    /// The ground of the run, as the world, the analytic models and the checks see it.
+    pub fn ground(&self) -> &Ground {
+        &self.ground
     }
 
     /// How the run ended, once it has.
@@ -190,7 +179,7 @@ impl Simulation {
     /// Whether the robot left the ground or tipped over.
     fn check(&mut self, m: &Measurement) -> Option<Status> {
         let p = &self.physics;
-        if !self.ground.contains(m.x, m.y) || m.z < -0.5 {
+        if !self.ground.terrain().holds(m.x, m.y, m.z) {
             return Some(Status::Diverged(format!(
                 "left the ground at t = {:.3} s, at ({:.2}, {:.2}) m",
                 m.t, m.x, m.y

@@ -6,22 +6,14 @@ use common::setup;
 use twmr_sim::analytic::AnalyticModels;
 use twmr_sim::robot::RobotModel;
 use twmr_sim::scene::Scene;
-use twmr_sim::surface::SurfaceMap;
+use twmr_sim::sim::Simulation;
 
 /// The analytic models of a scene, the predictor fed the measured normal forces.
 fn analytic_models(scene: &Scene, model: &RobotModel) -> AnalyticModels {
-    let surface = SurfaceMap::new(&scene.ground);
     AnalyticModels::new(
-        model,
-        &surface,
-        &twmr_sim::terrain::Terrain::new(&surface, scene.physics.gravity),
-        model
-            .load_model(scene.physics.gravity)
-            .with_lateral_compliance(scene.physics.lateral_stiffness_per_load),
-        &scene.initial,
+        &Simulation::setup(scene, model),
         &scene.analytic,
         scene.limiter.paper_normal_force,
-        scene.physics.slip_criterion(),
     )
 }
 
@@ -184,8 +176,9 @@ fn traction_limit_is_where_the_slip_model_starts_to_slip() {
     // dynamics with Coulomb traction) must stick, 2 % above it must slip.
     use twmr_sim::analytic::slip::SlipModel;
     use twmr_sim::analytic::{Params, State};
-    use twmr_sim::control::limiter::{LimiterMode, WheelLimitInput, WheelParams, bounds};
-    use twmr_sim::surface::Friction;
+    use twmr_sim::control::limiter::{LimiterMode, WheelLimitInput, bounds};
+    use twmr_sim::ground::Friction;
+    use twmr_sim::slip::WheelParams;
     let (_, model) = setup(&[]);
     let params = Params::new(&model);
     let slip_model = SlipModel::new(params);
@@ -231,7 +224,7 @@ fn predictors_raise_no_false_alarm_in_the_tight_turn() {
     use twmr_sim::sim::Simulation;
     let scene = common::scene("scenes/tight_turn.toml", &["analytic.enabled=true"]);
     let model = common::robot(&scene);
-    let mut sim = Simulation::new(&scene, &model, &SurfaceMap::new(&scene.ground));
+    let mut sim = Simulation::new(&scene, &model);
     let mut metrics = Metrics::new(scene.physics.dt);
     let mut alarms = Vec::new();
     while let Some(s) = sim.step() {
@@ -264,7 +257,7 @@ fn roll_load_transfer_matches(overrides: &[&str], tolerance: f64) {
     let loads = model
         .load_model(scene.physics.gravity)
         .with_lateral_compliance(scene.physics.lateral_stiffness_per_load);
-    let mut sim = Simulation::new(&scene, &model, &SurfaceMap::new(&scene.ground));
+    let mut sim = Simulation::new(&scene, &model);
     let (mut measured, mut predicted, mut n) = (0.0, 0.0, 0.0);
     while let Some(s) = sim.step() {
         if s.t < 2.0 {

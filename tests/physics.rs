@@ -511,8 +511,7 @@ fn braking_tips_the_robot_near_the_corrected_threshold() {
 fn contacts_follow_a_friction_gradient_and_slip_where_it_gets_slick() {
     let scene = common::scene("scenes/friction_gradient.toml", &[]);
     let model = common::robot(&scene);
-    let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
-    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model);
     let mut checked = 0;
     while let Some(sample) = sim.step() {
         for w in sample.measurement.wheels.iter().filter(|w| w.in_contact) {
@@ -558,8 +557,7 @@ fn x_at(samples: &[(f64, f64, f64)], t: f64) -> (f64, f64) {
 fn trace(file: &str, overrides: &[&str]) -> Vec<(f64, f64, f64)> {
     let scene = common::scene(file, overrides);
     let model = common::robot(&scene);
-    let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
-    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+    let mut sim = twmr_sim::sim::Simulation::new(&scene, &model);
     let mut out = Vec::new();
     while let Some(s) = sim.step() {
         out.push((s.t, s.measurement.x, s.measurement.v));
@@ -607,8 +605,7 @@ fn driving_uphill_slips_only_above_the_traction_limit() {
     let run_on = |mu: f64| {
         let scene = common::scene("scenes/slope_climb.toml", &[&format!("ground.mu={mu}")]);
         let model = common::robot(&scene);
-        let surface = twmr_sim::surface::SurfaceMap::new(&scene.ground);
-        let mut sim = twmr_sim::sim::Simulation::new(&scene, &model, &surface);
+        let mut sim = twmr_sim::sim::Simulation::new(&scene, &model);
         let (mut max_slip, mut x_end) = (0.0f64, 0.0);
         while let Some(s) = sim.step() {
             if s.t > 1.0 {

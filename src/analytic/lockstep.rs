@@ -7,18 +7,19 @@
 //!   eq. 18's λ) against μ_s N, with its margin;
 //! - the paper's criterion, eq. (31)–(35) as printed: slip when |τ| > [`paper_limit`].
 
+use std::sync::Arc;
+
 use nalgebra::{Vector2, Vector5};
 
 use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
-use crate::initial::InitialState;
+use crate::ground::{Friction, Ground};
 use crate::measurement::Measurement;
 use crate::normal_force::NormalForces;
-use crate::robot::{LoadModel, RobotModel, WheelModel};
+use crate::robot::{LoadModel, WheelModel};
+use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
 use crate::slip::{WheelParams, paper_limit};
-use crate::surface::{Friction, SurfaceMap};
-use crate::terrain::Terrain;
 
 /// What the analytic side says at one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -60,9 +61,9 @@ pub struct AnalyticSample {
 #[derive(Debug, Clone)]
 pub struct AnalyticModels {
     model: SlipModel,
-    surface: SurfaceMap,
-    /// Where gravity is split along and into the ground under each model's robot.
-    terrain: Terrain,
+    /// Its friction under each wheel, and where gravity is split along and into it under each
+    /// model's robot.
+    ground: Arc<Ground>,
     loads: LoadModel,
     predictor_normals: NormalForces,
     slip: SlipCriterion,
@@ -92,24 +93,13 @@ pub fn measured_state(m: &Measurement) -> State {
 }
 
 impl AnalyticModels {
-    /// The analytic side for `robot` with normal loads `loads` on `surface`, the twin starting
-    /// at `initial` rolling without slip: the predictor takes its normal loads as
-    /// `params.normal_force` says (`paper_normal_force` N for "paper"); slip is what `slip`
-    /// says.
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        robot: &RobotModel,
-        surface: &SurfaceMap,
-        terrain: &Terrain,
-        loads: LoadModel,
-        initial: &InitialState,
-        params: &AnalyticParams,
-        paper_normal_force: f64,
-        slip: SlipCriterion,
-    ) -> Self {
-        let terrain = terrain.clone();
+    /// The analytic side of `setup` (its robot, normal loads, ground and definition of slip),
+    /// the twin starting at its initial state rolling without slip: the predictor takes its
+    /// normal loads as `params.normal_force` says (`paper_normal_force` N for "paper").
+    pub fn new(setup: &RunSetup, params: &AnalyticParams, paper_normal_force: f64) -> Self {
+        let (robot, initial, loads) = (setup.model, &setup.initial, setup.loads);
         let planar = Params {
-            plane_gravity: terrain.gravity_at(initial.x, initial.y).0,
+            plane_gravity: setup.ground.terrain().gravity_at(initial.x, initial.y).0,
             ..Params::new(robot)
         };
         let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
@@ -121,11 +111,10 @@ impl AnalyticModels {
         };
         AnalyticModels {
             model: SlipModel::new(planar),
-            surface: surface.clone(),
-            terrain,
+            ground: setup.ground.clone(),
             loads,
             predictor_normals: NormalForces::new(params.normal_force, paper_normal_force, loads),
-            slip,
+            slip: setup.slip,
             wheels: robot.wheels.clone(),
             twin: start,
             twin_accel: (0.0, 0.0),
@@ -139,7 +128,9 @@ impl AnalyticModels {
         let (sn, cs) = s.theta.sin_cos();
         [0, 1].map(|i| {
             let y = p.wheel_y(i);
-            self.surface.friction_at(s.x - sn * y, s.y + cs * y)
+            self.ground
+                .friction()
+                .friction_at(s.x - sn * y, s.y + cs * y)
         })
     }
 
@@ -159,12 +150,12 @@ impl AnalyticModels {
         let twin_normal = [loads[0], loads[1]];
         // Gravity along the ground under each robot (parry3d's normal there).
         self.model
-            .set_plane_gravity(self.terrain.gravity_at(twin.x, twin.y).0);
+            .set_plane_gravity(self.ground.terrain().gravity_at(twin.x, twin.y).0);
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);
         self.model
-            .set_plane_gravity(self.terrain.gravity_at(measured.x, measured.y).0);
+            .set_plane_gravity(self.ground.terrain().gravity_at(measured.x, measured.y).0);
 
         let normal = self.predictor_normals.resolve(m);
         let friction = self.friction(&measured);

@@ -20,7 +20,7 @@
 use nalgebra::{Matrix2, Matrix3, Matrix5, RowVector5, Vector2, Vector3, Vector5};
 
 use super::{Params, State};
-use crate::surface::Friction;
+use crate::ground::Friction;
 
 /// The result of one step.
 #[derive(Debug, Clone, Copy, PartialEq)]

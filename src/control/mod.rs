@@ -13,7 +13,7 @@ use crate::measurement::Measurement;
 use crate::measurement::Side;
 use crate::normal_force::NormalForces;
 use crate::param::{self, ParamError};
-use crate::robot::{LoadModel, RobotModel};
+use crate::setup::RunSetup;
 use crate::slip::WheelParams;
 use crate::trajectory::Reference;
 use backstepping::{CommandLimits, CommandShaper, Gains, TrackingError, VelocityCommand};
@@ -131,15 +131,15 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// The controller for `model` with `params` and `limiter`, its normal loads from `loads`,
-    /// updated every `dt` seconds.
+    /// The controller of `setup`'s robot with `params` and `limiter`, its normal loads from
+    /// the setup's load model, updated every `dt` seconds.
     pub fn new(
-        model: &RobotModel,
+        setup: &RunSetup,
         params: &ControllerParams,
         limiter: &LimiterParams,
-        loads: LoadModel,
         dt: f64,
     ) -> Self {
+        let (model, loads) = (setup.model, setup.loads);
         Controller {
             gains: params.gains,
             shaper: CommandShaper::new(params.limits),

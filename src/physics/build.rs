@@ -6,10 +6,9 @@ use rapier3d::prelude::*;
 
 use super::convert::{to_pose, to_vec3};
 use super::params::PhysicsParams;
+use crate::ground::Ground;
 use crate::initial::InitialState;
 use crate::robot::{CHASSIS, RobotModel, RobotSpec, Shape, WheelModel, WheelShape};
-use crate::surface::SurfaceMap;
-use crate::terrain::Terrain;
 
 /// A Rapier collider for a URDF primitive at `pose` (body frame).
 pub(super) fn collider_for(shape: &Shape, pose: &Isometry3<f64>) -> ColliderBuilder {
@@ -66,30 +65,24 @@ pub(super) struct RobotColliders {
     pub(super) caster: Vec<ColliderHandle>,
 }
 
-/// Height of the ground's top face (m).
-pub(super) const GROUND_TOP: f32 = 0.0;
-
 /// The ground: one fixed cuboid with its top face at z = 0.
 ///
 /// NOTE: friction patches are not separate colliders: a ball rolling over the seam between two
 /// coplanar cuboids meets the neighbour's edge (measured: 600 N spikes on the caster and wheel
 /// spin-up at the seams). Instead the contact hook gives each contact the μ of the map at its
 /// point. Pair μ = surface μ × body factor (Multiply on both sides).
-pub(super) fn insert_ground(
-    physics: &mut PhysicsWorld,
-    surface: &SurfaceMap,
-    terrain: &Terrain,
-) -> ColliderHandle {
-    let (shape, centre_z) = terrain.ground_shape();
-    let mut ground = ColliderBuilder::new(shape)
-        .translation(Vec3::new(0.0, 0.0, GROUND_TOP + centre_z as f32))
-        .friction(surface.base.mu_static as f32)
+pub(super) fn insert_ground(physics: &mut PhysicsWorld, ground: &Ground) -> ColliderHandle {
+    let (shape, centre_z) = ground.terrain().ground_shape();
+    let friction = ground.friction();
+    let mut collider = ColliderBuilder::new(shape)
+        .translation(Vec3::new(0.0, 0.0, centre_z as f32))
+        .friction(friction.base.mu_static as f32)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0);
-    if !surface.is_uniform_coulomb() {
-        ground = ground.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+    if !friction.is_uniform_coulomb() {
+        collider = collider.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
     }
-    physics.insert_collider(ground, None)
+    physics.insert_collider(collider, None)
 }
 
 /// The robot's rigid bodies at the initial state: Q at (x, y, q_height) with yaw θ, moving at

@@ -49,7 +49,8 @@ impl World {
             let force = if sliding {
                 let friction = self
                     .friction_map
-                    .surface
+                    .ground
+                    .friction()
                     .friction_at(contact.x as f64, contact.y as f64);
                 tangential * (-(friction.mu_kinetic as f32) * normal / speed)
             } else {
@@ -65,14 +66,14 @@ impl World {
         }
         // The contact hook runs only while it has work: a friction map, or a sliding wheel
         // (Rapier's narrow phase never recycles the contacts of a hooked pair).
-        let hooked = !self.friction_map.surface.is_uniform_coulomb()
+        let hooked = !self.friction_map.ground.friction().is_uniform_coulomb()
             || self.friction_map.sliding.iter().any(|s| *s);
         let hooks = if hooked {
             ActiveHooks::MODIFY_SOLVER_CONTACTS
         } else {
             ActiveHooks::empty()
         };
-        let ground = &mut self.physics.colliders[self.friction_map.ground];
+        let ground = &mut self.physics.colliders[self.friction_map.ground_collider];
         if ground.active_hooks() != hooks {
             ground.set_active_hooks(hooks);
         }

@@ -1,9 +1,13 @@
-//! The friction map as a Rapier contact hook: per-contact μ from the [`SurfaceMap`], static or
+//! The friction map as a Rapier contact hook: per-contact μ from the [`FrictionMap`], static or
 //! kinetic by the contact's slip.
+
+use std::sync::Arc;
 
 use rapier3d::prelude::*;
 
-use crate::surface::SurfaceMap;
+#[cfg(doc)]
+use crate::ground::FrictionMap;
+use crate::ground::Ground;
 
 /// Tangential contact speed below which a contact counts as sticking and gets μ_s; above,
 /// μ_k (m/s). Drake's stiction tolerance.
@@ -20,8 +24,8 @@ pub const SLIDE_SPEED: f64 = 0.02;
 /// collider's own factor (its `friction`): μ_s while the contact sticks (tangential speed below
 /// [`STICTION_SPEED`] at the start of the step), μ_k while it slides.
 pub(super) struct SurfaceFriction {
-    pub(super) ground: ColliderHandle,
-    pub(super) surface: SurfaceMap,
+    pub(super) ground_collider: ColliderHandle,
+    pub(super) ground: Arc<Ground>,
     /// The wheels' colliders, `[right, left]`.
     pub(super) wheels: [ColliderHandle; 2],
     /// Wheels whose sliding friction the simulator applies this step: Rapier gives them μ = 0.
@@ -30,9 +34,9 @@ pub(super) struct SurfaceFriction {
 
 impl PhysicsHooks for SurfaceFriction {
     fn modify_solver_contacts(&self, context: &mut ContactModificationContext) {
-        let (other, other_body) = if context.collider1 == self.ground {
+        let (other, other_body) = if context.collider1 == self.ground_collider {
             (context.collider2, context.rigid_body2)
-        } else if context.collider2 == self.ground {
+        } else if context.collider2 == self.ground_collider {
             (context.collider1, context.rigid_body1)
         } else {
             return;
@@ -57,7 +61,10 @@ impl PhysicsHooks for SurfaceFriction {
             .iter()
             .fold(Vec3::ZERO, |acc, c| acc + (c.anchor1 + c.anchor2) * 0.5)
             / n as f32;
-        let friction = self.surface.friction_at(centre.x as f64, centre.y as f64);
+        let friction = self
+            .ground
+            .friction()
+            .friction_at(centre.x as f64, centre.y as f64);
         let sliding = body_velocity.is_some_and(|b| {
             let v = b.velocity_at_point(centre);
             let normal = *manifold.normal;

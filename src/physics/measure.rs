@@ -3,7 +3,6 @@
 
 use rapier3d::prelude::*;
 
-use super::build::GROUND_TOP;
 use super::convert::from_vec3;
 use super::world::World;
 use crate::measurement::{Measurement, WheelMeasurement};
@@ -12,7 +11,7 @@ impl World {
     /// Sum of contact forces on a collider from every collider it touches (for the wheels and
     /// the caster: the ground; contacts within the robot are off), world frame, and whether
     /// any contact is active.
-    pub fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
+    pub(super) fn ground_contact_force(&self, collider: ColliderHandle) -> (Vec3, bool) {
         let inv_dt = 1.0 / self.physics.integration_parameters.dt;
         let mut force = Vec3::ZERO;
         let mut touching = false;
@@ -59,8 +58,9 @@ impl World {
         let w = &self.wheels[i];
         let centre = self.physics.bodies[w.body].translation();
         let bottom = centre.z - w.radius as f32;
-        let contact_z = if bottom < GROUND_TOP {
-            (bottom + GROUND_TOP) / 2.0
+        let top = self.friction_map.ground.terrain().top() as f32;
+        let contact_z = if bottom < top {
+            (bottom + top) / 2.0
         } else {
             bottom
         };
@@ -112,7 +112,8 @@ impl World {
                 contact_force: from_vec3(force),
                 surface_mu: self
                     .friction_map
-                    .surface
+                    .ground
+                    .friction()
                     .mu_at(contact.x as f64, contact.y as f64),
             };
         }

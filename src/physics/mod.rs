@@ -3,7 +3,8 @@
 //! [`crate::measurement::Measurement`] of each step.
 //!
 //! Rapier speaks glam f32; everything leaving this module is nalgebra/f64 or plain `f64`
-//! (`convert`).
+//! (`convert`), and no Rapier type is part of its interface (the test hooks `World::rapier*`
+//! are hidden from it).
 
 mod build;
 mod contact;

@@ -7,12 +7,12 @@ use super::build::{insert_bodies, insert_colliders, insert_ground, insert_wheel_
 use super::convert::{from_pose, to_vec3};
 use super::friction::SurfaceFriction;
 use super::params::PhysicsParams;
-use crate::initial::InitialState;
 use crate::measurement::BodyPoses;
-use crate::robot::{CHASSIS, RobotModel, RobotSpec, WheelModel, WheelShape};
+#[cfg(doc)]
+use crate::robot::RobotModel;
+use crate::robot::{CHASSIS, RobotSpec, WheelModel, WheelShape};
+use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
-use crate::surface::SurfaceMap;
-use crate::terrain::Terrain;
 
 /// How long the robot settles on its contacts at rest before t = 0 (s).
 const SETTLE_TIME: f64 = 0.2;
@@ -48,19 +48,12 @@ pub struct World {
 }
 
 impl World {
-    /// Builds the world: the ground of `terrain` with the friction of `surface`, under the
-    /// terrain's gravity, and the robot `model` (its wheels and caster as `robot` says) at its
-    /// `initial` state, stepped as `params` says.
-    pub fn new(
-        model: &RobotModel,
-        surface: &SurfaceMap,
-        terrain: &Terrain,
-        robot: &RobotSpec,
-        params: &PhysicsParams,
-        initial: &InitialState,
-    ) -> World {
+    /// Builds the world of `setup`: its ground under the terrain's gravity, and its robot (the
+    /// wheels and caster as `robot` says) at its initial state, stepped as `params` says.
+    pub fn new(setup: &RunSetup, robot: &RobotSpec, params: &PhysicsParams) -> World {
+        let model = setup.model;
         let mut physics = PhysicsWorld::new();
-        let g = terrain.gravity();
+        let g = setup.ground.terrain().gravity();
         physics.gravity = Vec3::new(g.x as f32, g.y as f32, g.z as f32);
         let integration = &mut physics.integration_parameters;
         integration.dt = params.dt as f32;
@@ -71,8 +64,8 @@ impl World {
         integration.warmstart_coefficient = params.warmstart as f32;
         integration.friction_in_bias_pass = params.friction_in_bias_pass;
 
-        let ground = insert_ground(&mut physics, surface, terrain);
-        let bodies = insert_bodies(&mut physics, model, initial);
+        let ground_collider = insert_ground(&mut physics, &setup.ground);
+        let bodies = insert_bodies(&mut physics, model, &setup.initial);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only
         // at the first step; until then the COM is the body origin and the first measurement
@@ -99,8 +92,8 @@ impl World {
             wheels: [wheel_handles(0), wheel_handles(1)],
             physics,
             friction_map: SurfaceFriction {
-                ground,
-                surface: surface.clone(),
+                ground_collider,
+                ground: setup.ground.clone(),
                 wheels: colliders.wheels,
                 sliding: [false; 2],
             },
@@ -113,7 +106,7 @@ impl World {
             caster_colliders: colliders.caster,
             q_in_chassis: to_vec3(&model.q_in_chassis),
             forward_in_chassis: to_vec3(&model.forward_in_chassis),
-            slip: params.slip_criterion(),
+            slip: setup.slip,
             dt: params.dt,
             steps: 0,
         };
@@ -210,12 +203,15 @@ impl World {
             .collect()
     }
 
-    /// Mutable access to the underlying Rapier world, for tests and experiments that add bodies.
+    /// Mutable access to the underlying Rapier world, for tests that add bodies. Not part of
+    /// the library's interface: nothing else leaves this module as a Rapier type.
+    #[doc(hidden)]
     pub fn rapier_mut(&mut self) -> &mut PhysicsWorld {
         &mut self.physics
     }
 
-    /// The underlying Rapier world.
+    /// The underlying Rapier world, for tests. Not part of the library's interface.
+    #[doc(hidden)]
     pub fn rapier(&self) -> &PhysicsWorld {
         &self.physics
     }

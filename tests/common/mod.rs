@@ -11,7 +11,6 @@ use twmr_sim::runner::{RunOptions, RunReport, run_scene};
 use twmr_sim::sample::Status;
 use twmr_sim::scene::Scene;
 use twmr_sim::sim::Simulation;
-use twmr_sim::surface::SurfaceMap;
 
 /// A scene file with `--set` overrides.
 pub fn scene(file: &str, overrides: &[&str]) -> Scene {
@@ -33,14 +32,10 @@ pub fn setup(overrides: &[&str]) -> (Scene, RobotModel) {
 
 /// The Rapier world of a scene, with the robot at its initial state.
 pub fn world(scene: &Scene, model: &RobotModel) -> World {
-    let surface = SurfaceMap::new(&scene.ground);
     World::new(
-        model,
-        &surface,
-        &twmr_sim::terrain::Terrain::new(&surface, scene.physics.gravity),
+        &Simulation::setup(scene, model),
         &scene.robot,
         &scene.physics,
-        &scene.initial,
     )
 }
 
@@ -48,7 +43,7 @@ pub fn world(scene: &Scene, model: &RobotModel) -> World {
 pub fn simulate(file: &str, overrides: &[&str]) -> (Status, Metrics) {
     let s = scene(file, overrides);
     let m = robot(&s);
-    let mut sim = Simulation::new(&s, &m, &SurfaceMap::new(&s.ground));
+    let mut sim = Simulation::new(&s, &m);
     let mut metrics = Metrics::new(s.physics.dt);
     while let Some(sample) = sim.step() {
         metrics.add(&sample);

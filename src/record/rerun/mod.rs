@@ -16,10 +16,10 @@ use rerun::{Color, RecordingStream, TimeColumn};
 
 use super::RecordParams;
 use super::columns::{Column, columns_with};
+use crate::ground::Ground;
 use crate::measurement::Side;
 use crate::robot::{CHASSIS, RobotModel};
 use crate::sample::Sample;
-use crate::surface::SurfaceMap;
 use crate::trajectory::Trajectory;
 use static_scene::{p3, quat};
 
@@ -88,7 +88,7 @@ impl RerunRecorder {
         sinks: &RerunSinks,
         setup: &RecordingSetup,
         model: &RobotModel,
-        surface: &SurfaceMap,
+        ground: &Ground,
     ) -> anyhow::Result<Self> {
         let layout = Layout {
             key: model.bodies[CHASSIS].name.clone(),
@@ -99,7 +99,7 @@ impl RerunRecorder {
         let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
         let reference = setup.trajectory.polyline(setup.duration, n_path);
         static_scene::log_reference(&stream, &reference)?;
-        static_scene::log_ground(&stream, surface, &reference, setup.start)?;
+        static_scene::log_ground(&stream, ground, &reference, setup.start)?;
         let body_entities = static_scene::log_robot(&stream, model)?;
         static_scene::log_close_up_frame(&stream, model, &body_entities[CHASSIS])?;
         let ghost = if setup.analytic {

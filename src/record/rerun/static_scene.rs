@@ -8,8 +8,8 @@ use rerun::blueprint::{
 use rerun::{Color, RecordingStream};
 
 use super::TIMELINE;
+use crate::ground::{Ground, slope_gravity};
 use crate::robot::{RobotModel, Shape, VisualGeometry};
-use crate::surface::SurfaceMap;
 
 /// Plots of the recording: (entity under `plots/`, view title).
 pub const PLOTS: [(&str, &str); 10] = [
@@ -295,7 +295,7 @@ fn log_shape(
 /// camera frames the run): cells coloured by μ, labelled with μ.
 pub(super) fn log_ground(
     stream: &RecordingStream,
-    surface: &SurfaceMap,
+    ground: &Ground,
     reference: &[[f64; 2]],
     start: [f64; 2],
 ) -> anyhow::Result<()> {
@@ -309,14 +309,15 @@ pub(super) fn log_ground(
         }
     }
     for j in 0..2 {
-        lo[j] = (lo[j] - margin).max(-surface.half_size);
-        hi[j] = (hi[j] + margin).min(surface.half_size);
+        let half_size = ground.terrain().half_size();
+        lo[j] = (lo[j] - margin).max(-half_size);
+        hi[j] = (hi[j] + margin).min(half_size);
     }
     let mut centres = Vec::new();
     let mut halves = Vec::new();
     let mut colors = Vec::new();
     let mut labels = Vec::new();
-    for cell in surface.cells() {
+    for cell in ground.friction_cells() {
         let min = [cell.min[0].max(lo[0]), cell.min[1].max(lo[1])];
         let max = [cell.max[0].min(hi[0]), cell.max[1].min(hi[1])];
         if max[0] <= min[0] || max[1] <= min[1] {
@@ -334,12 +335,14 @@ pub(super) fn log_ground(
         ]);
         colors.push(mu_color(cell.friction.mu_static));
         // Label the patches only; the base ground's μ is named once, in the entity's name.
-        labels.push(if cell.friction.mu_static == surface.base.mu_static {
-            String::new()
-        } else {
-            // A gradient's bands carry values like 0.6849999: two decimals say enough.
-            format!("μ = {}", (cell.friction.mu_static * 100.0).round() / 100.0)
-        });
+        labels.push(
+            if cell.friction.mu_static == ground.friction().base.mu_static {
+                String::new()
+            } else {
+                // A gradient's bands carry values like 0.6849999: two decimals say enough.
+                format!("μ = {}", (cell.friction.mu_static * 100.0).round() / 100.0)
+            },
+        );
     }
     stream.log_static(
         "world/ground",
@@ -350,8 +353,8 @@ pub(super) fn log_ground(
     )?;
     // The ground is drawn level (the slope is in gravity): an arrow at the start shows which
     // way is downhill.
-    if let Some(slope) = &surface.slope {
-        let [gx, gy, _] = surface.gravity(1.0);
+    if let Some(slope) = ground.terrain().slope() {
+        let [gx, gy, _] = slope_gravity(Some(slope), 1.0);
         let norm = gx.hypot(gy).max(1e-12);
         stream.log_static(
             "world/downhill",

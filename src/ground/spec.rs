@@ -1,0 +1,206 @@
+//! The scene's `[ground]`: its friction (a base μ, rectangular patches, a gradient), its extent
+//! and its slope, each part checked against its physical range.
+
+use serde::{Deserialize, Serialize};
+
+use crate::param::{self, ParamError};
+
+/// The ground: a plane of friction μ with rectangular patches of their own μ (`[ground]`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GroundSpec {
+    /// Static friction coefficient μ_s of the ground (plain Coulomb: also μ_k).
+    #[serde(alias = "mu_static")]
+    pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    pub mu_kinetic: Option<f64>,
+    /// Half the side of the square ground (m), centred on the origin.
+    pub half_size: f64,
+    /// Rectangles with their own μ; a later patch wins where patches overlap.
+    pub patches: Vec<PatchSpec>,
+    /// μ varying linearly along a direction, in place of `mu` outside the patches.
+    pub gradient: Option<GradientSpec>,
+    /// A uniform incline: the whole ground tilted by an angle.
+    pub slope: Option<SlopeSpec>,
+}
+
+/// A uniform incline (`[ground.slope]`): the ground plane tilted by `angle_deg`, rising
+/// towards `uphill_heading_deg` (in the ground's own x-y frame, in which the scene's
+/// trajectory, start and patches are given). Modelled by turning gravity instead of the
+/// ground, which is exact for a plane: the robot feels g sin α down the slope and g cos α into
+/// it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlopeSpec {
+    /// Inclination α (degrees), in [0, 60].
+    pub angle_deg: f64,
+    /// The uphill direction, as a heading in the ground plane (degrees from x).
+    #[serde(default)]
+    pub uphill_heading_deg: f64,
+}
+
+impl SlopeSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        if !(self.angle_deg >= 0.0 && self.angle_deg <= 60.0) {
+            return Err(ParamError::new(
+                "angle_deg",
+                format!(
+                    "is {}, expected an inclination in [0, 60] degrees",
+                    self.angle_deg
+                ),
+            ));
+        }
+        param::finite("uphill_heading_deg", self.uphill_heading_deg)
+    }
+}
+
+impl Default for GroundSpec {
+    fn default() -> Self {
+        GroundSpec {
+            mu: 0.7,
+            mu_kinetic: None,
+            half_size: 50.0,
+            patches: Vec::new(),
+            gradient: None,
+            slope: None,
+        }
+    }
+}
+
+/// A friction gradient (`[ground.gradient]`): μ = `mu_from` up to the line through `from`
+/// normal to `to − from`, `mu_to` beyond the one through `to`, linear in between (plain
+/// Coulomb, μ_k = μ_s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GradientSpec {
+    /// Where μ is `mu_from` (x, y) (m).
+    pub from: [f64; 2],
+    /// Where μ is `mu_to` (x, y) (m).
+    pub to: [f64; 2],
+    /// μ at `from`.
+    pub mu_from: f64,
+    /// μ at `to`.
+    pub mu_to: f64,
+}
+
+impl GradientSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        friction_coefficient("mu_from", self.mu_from)?;
+        friction_coefficient("mu_to", self.mu_to)?;
+        for j in 0..2 {
+            param::finite("from", self.from[j])?;
+            param::finite("to", self.to[j])?;
+        }
+        if self.from == self.to {
+            return Err(ParamError::new(
+                "to",
+                format!("is {:?} as `from`: expected two distinct points", self.to),
+            ));
+        }
+        Ok(())
+    }
+
+    /// μ at (x, y): the projection on the gradient's direction, clamped to its ends.
+    pub(super) fn mu_at(&self, x: f64, y: f64) -> f64 {
+        let d = [self.to[0] - self.from[0], self.to[1] - self.from[1]];
+        let along =
+            ((x - self.from[0]) * d[0] + (y - self.from[1]) * d[1]) / (d[0] * d[0] + d[1] * d[1]);
+        if along <= 0.0 {
+            self.mu_from
+        } else if along >= 1.0 {
+            self.mu_to
+        } else {
+            self.mu_from + (self.mu_to - self.mu_from) * along
+        }
+    }
+}
+
+/// A rectangle of the ground with its own friction.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PatchSpec {
+    /// Lower corner (x, y) (m).
+    pub min: [f64; 2],
+    /// Upper corner (x, y) (m).
+    pub max: [f64; 2],
+    /// Static friction coefficient μ_s.
+    #[serde(alias = "mu_static")]
+    pub mu: f64,
+    /// Kinetic friction coefficient μ_k (≤ μ_s); absent: equal to `mu`.
+    #[serde(default)]
+    pub mu_kinetic: Option<f64>,
+}
+
+impl GroundSpec {
+    /// Checks every value against its physical range; keys relative to `[ground]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        friction_coefficient("mu", self.mu)?;
+        kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
+        param::positive("half_size", self.half_size, "(m)")?;
+        if self.half_size > 1e4 {
+            return Err(ParamError::new(
+                "half_size",
+                format!("got {}, expected at most 1e4 m", self.half_size),
+            ));
+        }
+        for (i, p) in self.patches.iter().enumerate() {
+            p.validate()
+                .map_err(|e| e.within(&format!("patches[{i}]")))?;
+        }
+        if let Some(g) = &self.gradient {
+            g.validate().map_err(|e| e.within("gradient"))?;
+        }
+        if let Some(slope) = &self.slope {
+            slope.validate().map_err(|e| e.within("slope"))?;
+        }
+        Ok(())
+    }
+}
+
+impl PatchSpec {
+    fn validate(&self) -> Result<(), ParamError> {
+        friction_coefficient("mu", self.mu)?;
+        kinetic_at_most_static("mu_kinetic", self.mu, self.mu_kinetic)?;
+        for j in 0..2 {
+            param::finite("min", self.min[j])?;
+            param::finite("max", self.max[j])?;
+            if self.max[j] <= self.min[j] {
+                return Err(ParamError::new(
+                    "max",
+                    format!(
+                        "got max {:?} min {:?}, expected max > min on both axes",
+                        self.max, self.min
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A friction coefficient: finite, in [0, 100] (real surfaces are below ≈ 2; the contact
+/// solver works in f32).
+fn friction_coefficient(key: &str, mu: f64) -> Result<(), ParamError> {
+    param::non_negative(key, mu, "(friction coefficient)")?;
+    if mu > 100.0 {
+        return Err(ParamError::new(
+            key,
+            format!("got {mu}, expected a friction coefficient of at most 100"),
+        ));
+    }
+    Ok(())
+}
+
+fn kinetic_at_most_static(
+    key: &str,
+    mu_static: f64,
+    mu_kinetic: Option<f64>,
+) -> Result<(), ParamError> {
+    match mu_kinetic {
+        Some(k) if !(k.is_finite() && k >= 0.0 && k <= mu_static) => Err(ParamError::new(
+            key,
+            format!("got {k}, expected a kinetic friction coefficient in [0, μ_s = {mu_static}]"),
+        )),
+        _ => Ok(()),
+    }
+}
