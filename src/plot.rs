@@ -114,7 +114,7 @@ fn encode_png(out: &Path, w: u32, h: u32, pixels: Vec<u8>) -> anyhow::Result<Vec
     let image = image::RgbImage::from_raw(w, h, pixels).context("plot buffer size")?;
     let mut encoded = std::io::Cursor::new(Vec::new());
     image
-        .write_to(&mut encoded, image::ImageOutputFormat::Png)
+        .write_to(&mut encoded, image::ImageFormat::Png)
         .with_context(|| format!("cannot encode {}", out.display()))?;
     Ok(encoded.into_inner())
 }
