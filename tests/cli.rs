@@ -2,17 +2,10 @@
 
 mod common;
 
-use common::{listing, run_bounded, temp_dir};
+use common::{CsvTable, listing, run_bounded, temp_dir, twmr};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn twmr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_twmr"))
-        .args(args)
-        .output()
-        .expect("twmr runs")
-}
 
 #[test]
 fn same_scene_twice_gives_bit_identical_csv() {
@@ -57,9 +50,8 @@ fn run_writes_csv_with_units_and_a_summary() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let csv = std::fs::read_to_string(dir.join("infinity.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let csv = CsvTable::read(&dir.join("infinity.csv"));
+    // Each column is there (`index` fails naming the file's columns if not).
     for col in [
         "t [s]",
         "x [m]",
@@ -67,19 +59,11 @@ fn run_writes_csv_with_units_and_a_summary() {
         "normal_force_right [N]",
         "slip_ratio_left [1]",
     ] {
-        assert!(header.contains(&col), "no column {col} in {header:?}");
+        csv.index(col);
     }
-    let rows: Vec<&str> = lines.collect();
     // 3 s at 100 Hz: samples at 0, 0.01, …, 3.00.
-    assert_eq!(rows.len(), 301);
-    let t_last: f64 = rows
-        .last()
-        .unwrap()
-        .split(',')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap();
+    assert_eq!(csv.rows.len(), 301);
+    let t_last = *csv.numbers("t [s]").last().unwrap();
     assert!((t_last - 3.0).abs() < 1e-9, "last sample at {t_last} s");
 
     let summary: serde_json::Value =
@@ -88,20 +72,8 @@ fn run_writes_csv_with_units_and_a_summary() {
     assert_eq!(summary["status"], "completed");
     // The summary's RMSE (every physics step) agrees with the one the CSV's samples give
     // (every 10th step): √mean(e_dist²).
-    let e_dist = header.iter().position(|h| *h == "e_dist [m]").unwrap();
-    let from_csv = (rows
-        .iter()
-        .map(|r| {
-            r.split(',')
-                .nth(e_dist)
-                .unwrap()
-                .parse::<f64>()
-                .unwrap()
-                .powi(2)
-        })
-        .sum::<f64>()
-        / rows.len() as f64)
-        .sqrt();
+    let e_dist = csv.numbers("e_dist [m]");
+    let from_csv = (e_dist.iter().map(|e| e.powi(2)).sum::<f64>() / e_dist.len() as f64).sqrt();
     let rmse = summary["metrics"]["rmse_position"].as_f64().unwrap();
     assert!(
         (rmse - from_csv).abs() / from_csv < 0.01,
@@ -529,7 +501,7 @@ fn spawn_without_a_viewer_that_starts_fails_promptly() {
             "duration=1",
         ])
         .args(["--out", dir.to_str().unwrap()])
-        .env("PATH", &bin)
+        .env("PATH", bin.path())
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY");
     let output = run_bounded(command, std::time::Duration::from_secs(60));

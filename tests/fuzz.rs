@@ -109,7 +109,7 @@ proptest! {
             rest = &tail[(j + 1).min(tail.len())..];
         }
         out.push_str(rest);
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::temp_dir("fuzz");
         let urdf = dir.path().join("r.urdf");
         std::fs::write(&urdf, out).unwrap();
         let scene = common::scene("scenes/circle.toml", &[]);
@@ -207,7 +207,7 @@ proptest! {
         series in any::<bool>(),
         png in prop::bool::weighted(0.15),
     ) {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::temp_dir("fuzz");
         let table = dir.path().join("t.csv");
         std::fs::write(&table, &bytes).unwrap();
         // As `twmr plot --point` reads them: numbers that parse, and only finite ones.
@@ -313,7 +313,7 @@ proptest! {
         (extension, bytes) in mesh_bytes_strategy(),
         scale in [scale_strategy(), scale_strategy(), scale_strategy()],
     ) {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::temp_dir("fuzz");
         let meshes = dir.path().join("bot").join("meshes");
         std::fs::create_dir_all(&meshes).unwrap();
         std::fs::write(meshes.join(format!("m.{extension}")), &bytes).unwrap();

@@ -129,7 +129,7 @@ fn contains(haystack: &[u8], needle: &str) -> bool {
 
 #[test]
 fn meshes_outside_their_package_are_never_read_nor_recorded() {
-    let root = tempfile::tempdir().unwrap();
+    let root = common::temp_dir("meshes");
     let root = root.path().canonicalize().unwrap();
     let outside = root.join("outside");
     let packages = root.join("packages");
@@ -242,7 +242,7 @@ fn meshes_outside_their_package_are_never_read_nor_recorded() {
 /// The stock robot with a collision mesh `file` of `contents` and `scale` in its chassis; the
 /// load's error, if any.
 fn collision_error(name: &str, contents: &[u8], scale: &str) -> Option<String> {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("meshes");
     let meshes = dir.path().join("bot").join("meshes");
     std::fs::create_dir_all(&meshes).unwrap();
     std::fs::write(meshes.join(name), contents).unwrap();
@@ -395,7 +395,7 @@ fn sphere_stl(r: f32, triangles: usize) -> Vec<u8> {
 
 #[test]
 fn a_large_collision_mesh_loads_in_seconds_with_a_bounded_hull() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("meshes");
     let meshes = dir.path().join("bot").join("meshes");
     std::fs::create_dir_all(&meshes).unwrap();
     std::fs::write(meshes.join("ball.stl"), sphere_stl(0.04, 100_000)).unwrap();
@@ -434,7 +434,7 @@ fn a_large_collision_mesh_loads_in_seconds_with_a_bounded_hull() {
 #[test]
 fn a_chassis_stating_an_inertia_without_mass_is_refused() {
     let stock = std::fs::read_to_string("robots/twmr.urdf").unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("meshes");
     let urdf = dir.path().join("r.urdf");
     for (from, to, expected) in [
         (

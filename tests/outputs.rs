@@ -4,16 +4,10 @@
 
 mod common;
 
-use common::{stderr, temp_dir};
-
-/// `twmr ARGS`, bounded: a hang fails the test instead of stalling the suite.
-fn twmr(args: &[&str]) -> Output {
-    common::twmr_within(args, Duration::from_secs(60))
-}
+use common::{stderr, temp_dir, twmr};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::time::Duration;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

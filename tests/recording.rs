@@ -1,5 +1,7 @@
 //! A recording read back: the entities a user expects, with the expected numbers of rows.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -37,9 +39,9 @@ fn recording_holds_scene_robot_and_time_series() {
     ];
     let scene = Scene::load(Path::new("scenes/circle.toml"), &overrides).unwrap();
     let model = RobotModel::load(&scene.robot, &scene.robot.urdf).unwrap();
-    let dir = std::env::temp_dir().join(format!("twmr-test-rrd-{}", std::process::id()));
+    let dir = common::temp_dir("rrd");
     let options = RunOptions {
-        out_dir: dir.clone(),
+        out_dir: dir.to_path_buf(),
         ..RunOptions::default()
     };
     let report = run_scene(&scene, &model, &options, &AtomicBool::new(false), |_| {}).unwrap();
@@ -92,5 +94,4 @@ fn recording_holds_scene_robot_and_time_series() {
     assert!(rows.get("/world/path").copied().unwrap_or(0) >= 1);
     // Torque limits are not plotted with the limiter off (they are ±∞).
     assert!(!rows.contains_key("/plots/torque/torque_limit_high_right"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -23,7 +23,7 @@ fn resident_bytes() -> u64 {
 #[test]
 fn recorded_runs_leave_no_threads_and_no_growing_memory_behind() {
     let (scene, model) = common::setup(&["duration=0.5"]);
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("resources");
     let options = RunOptions {
         out_dir: dir.path().to_path_buf(),
         rrd: true,

@@ -59,8 +59,7 @@ const OTHER_ROBOT: &str = r#"<?xml version="1.0"?>
 
 #[test]
 fn another_urdf_loads_and_drives() {
-    let dir = std::env::temp_dir().join(format!("twmr-test-urdf-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::temp_dir("urdf");
     let urdf = dir.join("other.urdf");
     std::fs::write(&urdf, OTHER_ROBOT).unwrap();
     let overrides = [
@@ -123,7 +122,6 @@ fn another_urdf_loads_and_drives() {
     for w in &end.wheels {
         assert!(w.spin_rate > 0.0 && w.in_contact);
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -177,7 +175,7 @@ fn load_transfer_balances_the_accelerating_robot() {
 fn load_error(text: String) -> String {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let dir = tempfile::tempdir().unwrap();
+        let dir = common::temp_dir("robot");
         let urdf = dir.path().join("robot.urdf");
         std::fs::write(&urdf, text).unwrap();
         let scene = common::scene("scenes/circle.toml", &[]);
@@ -283,7 +281,7 @@ fn wheel_joints_without_limits_run_when_the_scene_states_the_motors() {
     let bare = re(&good);
     let message = load_error(bare.clone());
     assert!(message.contains("robot.motor_peak_torque"), "{message}");
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("robot");
     let urdf = dir.path().join("bare.urdf");
     std::fs::write(&urdf, bare).unwrap();
     let scene = common::scene(
@@ -339,7 +337,7 @@ fn box_stl(hx: f64, hy: f64, hz: f64) -> String {
 #[test]
 fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
     use twmr_sim::robot::VisualGeometry;
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("robot");
     let meshes = dir.path().join("other").join("meshes");
     std::fs::create_dir_all(&meshes).unwrap();
     std::fs::write(meshes.join("base.stl"), box_stl(0.13, 0.1, 0.03)).unwrap();
@@ -453,7 +451,7 @@ fn load_with_skid_mesh(
 
 #[test]
 fn obj_collision_meshes_become_hulls_and_unusable_ones_are_named_errors() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::temp_dir("robot");
     let meshes = dir.path().join("other").join("meshes");
     std::fs::create_dir_all(&meshes).unwrap();
     // A box 0.03 × 0.03 × 0.02 m as OBJ: its eight corners and six quads.

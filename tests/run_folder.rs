@@ -3,14 +3,10 @@
 
 mod common;
 
-use common::{listing as names, stderr, temp_dir};
+use common::{listing as names, stderr, temp_dir, twmr};
 
 fn bounded(command: Command) -> Output {
     common::run_bounded(command, Duration::from_secs(90))
-}
-
-fn twmr(args: &[&str]) -> Output {
-    common::twmr_within(args, Duration::from_secs(90))
 }
 
 use std::path::Path;
@@ -69,9 +65,9 @@ fn a_run_whose_name_another_process_holds_in_the_folder_is_refused_and_writes_no
 
 /// The last `t` of a run's CSV and the duration its summary vouches for.
 fn csv_and_summary_durations(dir: &Path) -> (f64, f64) {
-    let csv = std::fs::read_to_string(dir.join("circle.csv")).unwrap();
-    let last = csv.lines().last().unwrap();
-    let t: f64 = last.split(',').next().unwrap().parse().unwrap();
+    let t = *common::csv_column(&dir.join("circle.csv"), "t [s]")
+        .last()
+        .expect("a sample");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("circle.summary.json")).unwrap())
             .unwrap();

@@ -2,25 +2,13 @@
 
 mod common;
 
+use common::{CsvTable, csv_text_column, temp_dir, twmr};
+
 use std::process::Command;
-
-/// An empty directory of this test process, named `name`.
-fn fresh_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-fn twmr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_twmr"))
-        .args(args)
-        .output()
-        .expect("twmr runs")
-}
 
 #[test]
 fn sweep_runs_every_combination_and_matches_single_runs() {
-    let dir = fresh_dir("sweep");
+    let dir = temp_dir("sweep");
     let out = dir.to_str().unwrap();
     let sweep = twmr(&[
         "sweep",
@@ -43,25 +31,30 @@ fn sweep_runs_every_combination_and_matches_single_runs() {
         "{}",
         String::from_utf8_lossy(&sweep.stderr)
     );
-    let table = std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap();
-    let rows: Vec<&str> = table.lines().collect();
-    assert_eq!(rows.len(), 5, "header + 2 × 2 runs:\n{table}");
-    assert!(rows[0].starts_with("ground.mu,limiter.mode,name,status"));
-    let header: Vec<&str> = rows[0].split(',').collect();
-    let column = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("no column `{name}` in {header:?}"))
+    let path = dir.join("circle.sweep").join("table.csv");
+    let table = CsvTable::read(&path);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(table.rows.len(), 4, "2 × 2 runs:\n{text}");
+    // The varied keys lead, then the run's name and status (the layout readers rely on).
+    assert_eq!(
+        table.header.iter().take(4).collect::<Vec<_>>(),
+        ["ground.mu", "limiter.mode", "name", "status"]
+    );
+    let slip_time = |row: &csv::StringRecord| -> f64 {
+        table.number(row, "slip_time_right [s]") + table.number(row, "slip_time_left [s]")
     };
-    let (right, left) = (column("slip_time_right [s]"), column("slip_time_left [s]"));
-    let slip_time = |row: &str| -> f64 {
-        let cols: Vec<&str> = row.split(',').collect();
-        cols[right].parse::<f64>().unwrap() + cols[left].parse::<f64>().unwrap()
+    let run = |mu: &str, mode: &str| {
+        table
+            .rows
+            .iter()
+            .find(|r| table.cell(r, "ground.mu") == mu && table.cell(r, "limiter.mode") == mode)
+            .unwrap_or_else(|| panic!("no run at μ = {mu}, {mode}:\n{text}"))
     };
     // μ = 0.1 slips longer than μ = 0.5 under the same commands.
-    assert!(rows[1].starts_with("0.1,off") && rows[3].starts_with("0.5,off"));
-    assert!(slip_time(rows[1]) > slip_time(rows[3]), "{table}");
+    assert!(
+        slip_time(run("0.1", "off")) > slip_time(run("0.5", "off")),
+        "{text}"
+    );
 
     let single_dir = dir.join("single");
     let single = twmr(&[
@@ -90,12 +83,12 @@ fn sweep_runs_every_combination_and_matches_single_runs() {
         from_sweep == alone,
         "a sweep run differs from the same run alone"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_bad_variation_is_rejected_before_any_run() {
-    let dir = fresh_dir("sweep-bad");
+    let root = temp_dir("sweep-bad");
+    let dir = root.join("out");
     let out = twmr(&[
         "sweep",
         "scenes/circle.toml",
@@ -115,7 +108,7 @@ fn a_bad_variation_is_rejected_before_any_run() {
 
 #[test]
 fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
-    let dir = fresh_dir("sweep-int");
+    let dir = temp_dir("sweep-int");
     // Two of the six runs done beforehand (a sweep of them alone), so that the resumed sweep
     // below has runs to keep whatever the timing of the interruption.
     let first = twmr(&[
@@ -148,15 +141,10 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("of 6 runs completed"), "{stderr}");
-    let table = std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap();
-    let statuses: Vec<&str> = table
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').nth(2).unwrap())
-        .collect();
-    assert_eq!(statuses.len(), 6, "{table}");
-    assert!(statuses.contains(&"interrupted"), "{statuses:?}");
-    assert!(statuses.contains(&"not_started"), "{statuses:?}");
+    let statuses = csv_text_column(&dir.join("circle.sweep").join("table.csv"), "status");
+    assert_eq!(statuses.len(), 6, "{statuses:?}");
+    assert!(statuses.iter().any(|s| s == "interrupted"), "{statuses:?}");
+    assert!(statuses.iter().any(|s| s == "not_started"), "{statuses:?}");
 
     // Resumed, it runs only what was not done, and ends with the table of a sweep never
     // interrupted, byte for byte.
@@ -185,13 +173,12 @@ fn an_interrupted_sweep_says_so_and_marks_the_runs_it_never_started() {
         std::fs::read_to_string(dir.join("circle.sweep").join("table.csv")).unwrap(),
         std::fs::read_to_string(whole.join("circle.sweep").join("table.csv")).unwrap()
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_run_that_tips_over_is_a_row_and_the_sweep_goes_on() {
     // Braking from 1.5 m/s behind a creeping reference: at 60 m/s² the robot pitches over.
-    let dir = fresh_dir("sweep-tip");
+    let dir = temp_dir("sweep-tip");
     let o = twmr(&[
         "sweep",
         "scenes/circle.toml",
@@ -207,17 +194,14 @@ fn a_run_that_tips_over_is_a_row_and_the_sweep_goes_on() {
         dir.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let statuses: Vec<String> = rows(&dir.join("circle.sweep").join("table.csv"))
-        .iter()
-        .map(|r| r.split(',').nth(2).unwrap().to_string())
-        .collect();
+    let statuses = csv_text_column(&dir.join("circle.sweep").join("table.csv"), "status");
     assert_eq!(statuses, ["completed", "tipped_over", "completed"]);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_sweep_too_large_or_with_duplicates_is_refused_before_any_run() {
-    let dir = fresh_dir("sweep-dup");
+    let root = temp_dir("sweep-dup");
+    let dir = root.join("out");
     for (vary, must) in [
         (&["ground.mu=0.1,0.1"][..], "given twice"),
         (&["ground.mu=0.1,0.2", "ground.mu=0.3"][..], "varied twice"),
@@ -289,7 +273,7 @@ fn rows(table: &std::path::Path) -> Vec<String> {
 
 #[test]
 fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
-    let dir = fresh_dir("experiment");
+    let dir = temp_dir("experiment");
     let file = experiment_file(&dir);
     let out = dir.join("out");
     let run = |extra: &[&str]| {
@@ -309,7 +293,20 @@ fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
     let folder = out.join("small.sweep");
     let table = rows(&folder.join("table.csv"));
     assert_eq!(table.len(), 4, "{table:?}");
-    assert!(table[0].starts_with("0.1,off,circle__ground.mu=0.1__limiter.mode=off,completed"));
+    let first = CsvTable::read(&folder.join("table.csv"));
+    let cells: Vec<&str> = ["ground.mu", "limiter.mode", "name", "status"]
+        .iter()
+        .map(|c| first.cell(&first.rows[0], c))
+        .collect();
+    assert_eq!(
+        cells,
+        [
+            "0.1",
+            "off",
+            "circle__ground.mu=0.1__limiter.mode=off",
+            "completed"
+        ]
+    );
     for plot in [
         "slip_time_right_vs_ground_mu.png",
         "slip_time_right_vs_ground_mu.svg",
@@ -346,12 +343,11 @@ fn an_experiment_file_writes_its_table_plots_and_markdown_and_resumes() {
     let changed = run(&["--set", "controller.k_a=2.5"]);
     assert!(!changed.contains("kept from before"), "{changed}");
     assert_ne!(rows(&folder.join("table.csv")), table);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn shards_merged_give_the_unsharded_table() {
-    let dir = fresh_dir("shards");
+    let dir = temp_dir("shards");
     let file = experiment_file(&dir);
     let sweep = |out: &std::path::Path, extra: &[&str]| {
         let mut args = vec![
@@ -409,12 +405,11 @@ fn shards_merged_give_the_unsharded_table() {
     ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 4 runs have results"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
-    let dir = fresh_dir("sweep-compare");
+    let dir = temp_dir("sweep-compare");
     let o = twmr(&[
         "sweep",
         "scenes/slip_step.toml",
@@ -429,27 +424,16 @@ fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
         dir.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut reader = csv::Reader::from_path(dir.join("slip_step.sweep").join("table.csv")).unwrap();
-    let header = reader.headers().unwrap().clone();
-    let at = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("no column {name}: {header:?}"))
-    };
-    let predict = at("rms_slip_difference_predict_right [m/s]");
-    let slip = at("slip_time_right [s]");
-    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
-    assert_eq!(rows.len(), 2);
-    for row in &rows {
+    let table = dir.join("slip_step.sweep").join("table.csv");
+    let predict = common::csv_column(&table, "rms_slip_difference_predict_right [m/s]");
+    assert_eq!(predict.len(), 2);
+    for d in predict {
         // The predictor, fed the measured state each step, follows the physics' slip closely.
-        let d: f64 = row[predict].parse().unwrap();
         assert!(
             d.is_finite() && d < 0.01,
             "predictor RMS difference {d} m/s"
         );
     }
-    let slip_time = |r: &csv::StringRecord| r[slip].parse::<f64>().unwrap();
-    assert!(slip_time(&rows[0]) > slip_time(&rows[1]));
-    let _ = std::fs::remove_dir_all(&dir);
+    let slip_time = common::csv_column(&table, "slip_time_right [s]");
+    assert!(slip_time[0] > slip_time[1]);
 }

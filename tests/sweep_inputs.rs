@@ -4,31 +4,10 @@
 
 mod common;
 
-use common::stderr;
+use common::{CsvTable, stderr, temp_dir, twmr, twmr_in};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-/// An empty directory of this test process, named `name`.
-fn fresh_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-inputs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// `twmr ARGS` run in `cwd`.
-fn twmr_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_twmr"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("twmr runs")
-}
-
-fn twmr(args: &[&str]) -> Output {
-    twmr_in(Path::new(env!("CARGO_MANIFEST_DIR")), args)
-}
 
 /// A copy of the circle scene and its robot in `dir` (`scenes/circle.toml`,
 /// `robots/twmr.urdf`), to edit.
@@ -45,26 +24,9 @@ fn workspace(dir: &Path) -> PathBuf {
     dir.join("scenes/circle.toml")
 }
 
-/// The rows of a CSV table as records, without the header; and the header.
-fn table(path: &Path) -> (csv::StringRecord, Vec<csv::StringRecord>) {
-    let mut reader =
-        csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let header = reader.headers().unwrap().clone();
-    (header, reader.records().map(|r| r.unwrap()).collect())
-}
-
-/// The value of `column` in `row`.
-fn cell<'a>(header: &csv::StringRecord, row: &'a csv::StringRecord, column: &str) -> &'a str {
-    let i = header
-        .iter()
-        .position(|h| h == column)
-        .unwrap_or_else(|| panic!("no column {column} in {header:?}"));
-    &row[i]
-}
-
 #[test]
 fn names_that_would_leave_the_output_folder_are_refused_at_load() {
-    let dir = fresh_dir("names");
+    let dir = temp_dir("names");
     let scene = std::fs::canonicalize("scenes/circle.toml").unwrap();
     let out = dir.join("out");
     for (head, plot, key) in [
@@ -101,12 +63,11 @@ fn names_that_would_leave_the_output_folder_are_refused_at_load() {
         assert!(!out.exists(), "{head}{plot}: output written");
         assert!(!dir.join("escaped.sweep").exists() && !dir.join("escaped.png").exists());
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn values_that_differ_only_in_unsafe_characters_keep_their_own_files() {
-    let dir = fresh_dir("collide");
+    let dir = temp_dir("collide");
     let scene = workspace(&dir);
     // `../robots/twmr.urdf` and `../robots_twmr.urdf` are both `.._robots_twmr.urdf` once
     // made file-name safe.
@@ -126,9 +87,10 @@ fn values_that_differ_only_in_unsafe_characters_keep_their_own_files() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let folder = out.join("circle.sweep");
-    let (header, rows) = table(&folder.join("table.csv"));
+    let table = CsvTable::read(&folder.join("table.csv"));
+    let rows = &table.rows;
     assert_eq!(rows.len(), 4);
-    let mut names: Vec<&str> = rows.iter().map(|r| cell(&header, r, "name")).collect();
+    let mut names: Vec<&str> = rows.iter().map(|r| table.cell(r, "name")).collect();
     for name in &names {
         assert!(
             folder.join(format!("{name}.summary.json")).is_file(),
@@ -160,7 +122,6 @@ fn values_that_differ_only_in_unsafe_characters_keep_their_own_files() {
         "{}",
         stderr(&again)
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Sweeps `scene` over two friction values for 1 s into `out`, from `cwd`.
@@ -181,7 +142,7 @@ fn short_sweep(cwd: &Path, scene: &str, out: &Path, extra: &[&str]) -> Output {
 
 #[test]
 fn an_edited_robot_reruns_its_runs_and_a_respelled_path_keeps_them() {
-    let dir = fresh_dir("stale");
+    let dir = temp_dir("stale");
     let scene = workspace(&dir);
     let out = dir.join("out");
     let first = short_sweep(&dir, "scenes/circle.toml", &out, &[]);
@@ -196,7 +157,7 @@ fn an_edited_robot_reruns_its_runs_and_a_respelled_path_keeps_them() {
 
     // The same sweep, spelled otherwise: the scene by its absolute path, started from
     // another folder; and through `..`. Nothing changed, so everything is kept.
-    let elsewhere = fresh_dir("stale-cwd");
+    let elsewhere = temp_dir("stale-cwd");
     for spelling in [
         scene.to_str().unwrap().to_string(),
         dir.join("robots/../scenes/circle.toml")
@@ -227,13 +188,11 @@ fn an_edited_robot_reruns_its_runs_and_a_respelled_path_keeps_them() {
     assert!(!says.contains("kept from before"), "{says}");
     assert!(says.contains("inputs of 2 runs changed"), "{says}");
     assert!((mass(&summary) - before - 4.0).abs() < 1e-9, "{says}");
-    let _ = std::fs::remove_dir_all(&dir);
-    let _ = std::fs::remove_dir_all(&elsewhere);
 }
 
 #[test]
 fn shards_run_with_different_overrides_are_not_merged() {
-    let dir = fresh_dir("merge-mix");
+    let dir = temp_dir("merge-mix");
     let (a, b) = (dir.join("a"), dir.join("b"));
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for (out, shard, duration) in [(&a, "0/2", "duration=1"), (&b, "1/2", "duration=1.5")] {
@@ -270,12 +229,11 @@ fn shards_run_with_different_overrides_are_not_merged() {
         "{says}"
     );
     assert!(!merged.join("table.csv").exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn a_run_that_fails_is_a_row_and_the_others_complete() {
-    let dir = fresh_dir("failed");
+    let dir = temp_dir("failed");
     let scene = workspace(&dir);
     let out = dir.join("out");
     let vary = "robot.urdf=\"../robots/twmr.urdf\",\"../robots/missing.urdf\"";
@@ -304,11 +262,12 @@ fn a_run_that_fails_is_a_row_and_the_others_complete() {
     let says = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{says}");
     assert!(says.contains("2 of 4 runs failed"), "{says}");
-    let (header, rows) = table(&folder.join("table.csv"));
+    let table = CsvTable::read(&folder.join("table.csv"));
+    let rows = &table.rows;
     assert_eq!(rows.len(), 4);
-    for row in &rows {
-        let (status, error) = (cell(&header, row, "status"), cell(&header, row, "error"));
-        if cell(&header, row, "robot.urdf").contains("missing") {
+    for row in rows {
+        let (status, error) = (table.cell(row, "status"), table.cell(row, "error"));
+        if table.cell(row, "robot.urdf").contains("missing") {
             assert_eq!(status, "failed");
             assert!(error.contains("missing.urdf"), "{error}");
         } else {
@@ -322,7 +281,7 @@ fn a_run_that_fails_is_a_row_and_the_others_complete() {
     // A write that fails: a folder where a run's summary goes.
     let name = rows
         .iter()
-        .map(|r| cell(&header, r, "name").to_string())
+        .map(|r| table.cell(r, "name").to_string())
         .find(|n| n.contains("robots_twmr.urdf~") && n.ends_with("ground.mu=0.1"))
         .unwrap();
     std::fs::remove_file(folder.join(format!("{name}.summary.json"))).unwrap();
@@ -332,18 +291,18 @@ fn a_run_that_fails_is_a_row_and_the_others_complete() {
     assert_eq!(o.status.code(), Some(1), "{says}");
     assert!(says.contains("3 of 4 runs failed"), "{says}");
     assert!(says.contains(&format!("run {name}: ")), "{says}");
-    let (header, rows) = table(&folder.join("table.csv"));
+    let table = CsvTable::read(&folder.join("table.csv"));
+    let rows = &table.rows;
     let completed = rows
         .iter()
-        .filter(|r| cell(&header, r, "status") == "completed")
+        .filter(|r| table.cell(r, "status") == "completed")
         .count();
     assert_eq!(completed, 1, "{rows:?}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn an_unknown_table_metric_or_an_overflowing_range_is_refused_before_any_run() {
-    let dir = fresh_dir("refused");
+    let dir = temp_dir("refused");
     let out = dir.join("out");
     for (vary, table, must) in [
         (
@@ -377,12 +336,11 @@ fn an_unknown_table_metric_or_an_overflowing_range_is_refused_before_any_run() {
         assert!(!says.contains("NaN"), "{says}");
         assert!(!out.exists(), "{vary}: a run was started");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn files_that_are_not_regular_files_are_refused_without_blocking() {
-    let dir = fresh_dir("fifo");
+    let dir = temp_dir("fifo");
     let folder = dir.join("x.sweep");
     std::fs::create_dir_all(&folder).unwrap();
     let fifo = folder.join("sweep.json");
@@ -406,5 +364,4 @@ fn files_that_are_not_regular_files_are_refused_without_blocking() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {says}");
         assert!(says.contains("expected a regular file"), "{args:?}: {says}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

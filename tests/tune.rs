@@ -3,19 +3,13 @@
 
 mod common;
 
+use common::{CsvTable, temp_dir, twmr};
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use twmr_sim::tune::{Evaluation, Tune, TuneSpec};
-
-/// An empty directory of this test process, named `name`.
-fn fresh_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-tune-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// A tune of the circle on its path, started 1 m outside it, for 6 s, with `set` (more
 /// overrides of the case): `body` gives its parameters, objectives, constraints and optimizer.
@@ -54,7 +48,7 @@ seed = 1
 
 #[test]
 fn a_one_gain_tune_improves_on_the_default_and_stays_within_bounds() {
-    let dir = fresh_dir("one-gain");
+    let dir = temp_dir("one-gain");
     let (tune, evaluations, best) = tune(&tune_file(&dir, "one", "", ONE_GAIN), &dir, 2);
     assert_eq!(evaluations.len(), 17, "the defaults and 4 generations of 4");
     let defaults = &evaluations[0];
@@ -96,14 +90,14 @@ fn a_one_gain_tune_improves_on_the_default_and_stays_within_bounds() {
         snippet.contains(&format!("k2 = {:?}", best.values[0])),
         "{snippet}"
     );
-    let validation = std::fs::read_to_string(tune.dir.join("validation.csv")).unwrap();
+    let validation = CsvTable::read(&tune.dir.join("validation.csv"));
     let tuned_row = validation
-        .lines()
-        .find(|l| l.contains(",tuned,"))
-        .unwrap()
-        .to_string();
-    let rmse: f64 = tuned_row.split(',').nth(4).unwrap().parse().unwrap();
-    assert_eq!(rmse, best.objectives[0], "{tuned_row}");
+        .rows
+        .iter()
+        .find(|r| validation.cell(r, "gains") == "tuned")
+        .expect("a row of the tuned gains");
+    let rmse = validation.number(tuned_row, "rmse_position [m]");
+    assert_eq!(rmse, best.objectives[0], "{tuned_row:?}");
     for f in ["evaluations.csv", "convergence.png", "convergence.svg"] {
         assert!(tune.dir.join(f).is_file(), "{f}");
     }
@@ -125,7 +119,7 @@ method = "cmaes"
 evaluations = 20
 seed = 3
 "#;
-    let dir = fresh_dir("infeasible");
+    let dir = temp_dir("infeasible");
     let path = tune_file(&dir, "slip", "ground.mu = 0.1", body);
     let (tune, evaluations, best) = tune(&path, &dir, 2);
     let infeasible: Vec<&Evaluation> = evaluations.iter().filter(|e| !e.feasible()).collect();
@@ -138,13 +132,15 @@ seed = 3
             .any(|e| e.objectives[0] < best.objectives[0]),
         "some infeasible candidate tracks better than the result, so the constraint decided"
     );
-    let log = std::fs::read_to_string(tune.dir.join("evaluations.csv")).unwrap();
+    let log = CsvTable::read(&tune.dir.join("evaluations.csv"));
     for e in &infeasible {
         let row = log
-            .lines()
-            .find(|l| l.starts_with(&format!("{},", e.index)))
-            .unwrap();
-        assert!(row.contains(",false,slips "), "{row}");
+            .rows
+            .iter()
+            .find(|r| log.cell(r, "evaluation") == e.index.to_string())
+            .unwrap_or_else(|| panic!("evaluation {} not in the log", e.index));
+        assert_eq!(log.cell(row, "feasible"), "false", "{row:?}");
+        assert!(log.cell(row, "status").starts_with("slips "), "{row:?}");
     }
 }
 
@@ -164,16 +160,9 @@ population = 4
 seed = 7
 "#;
 
-fn twmr(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_twmr"))
-        .args(args)
-        .output()
-        .expect("twmr runs")
-}
-
 #[test]
 fn the_same_seed_gives_the_same_tune_with_one_job_or_two() {
-    let dir = fresh_dir("jobs");
+    let dir = temp_dir("jobs");
     let path = tune_file(&dir, "two", "", TWO_OBJECTIVES);
     let mut outputs = Vec::new();
     for jobs in ["1", "2"] {
@@ -217,7 +206,7 @@ fn an_interrupted_cmaes_tune_resumed_ends_as_an_uninterrupted_one() {
 /// Interrupts the tune of `body` after its 6th evaluation, resumes it, and compares with the
 /// same tune uninterrupted.
 fn interrupted_and_resumed(name: &str, body: &str) {
-    let dir = fresh_dir(name);
+    let dir = temp_dir(name);
     let path = tune_file(&dir, "two", "", body);
     let whole = dir.join("whole");
     let (_, uninterrupted, best) = tune(&path, &whole, 2);
@@ -275,9 +264,9 @@ fn candidates_are_scored_as_twmr_run_scores_them() {
     .unwrap();
     let model = load_robot(&scene).unwrap();
     let never = AtomicBool::new(false);
-    let dir = fresh_dir("score");
+    let dir = temp_dir("score");
     let options = RunOptions {
-        out_dir: dir.clone(),
+        out_dir: dir.to_path_buf(),
         rrd: false,
         ..RunOptions::default()
     };
@@ -287,21 +276,17 @@ fn candidates_are_scored_as_twmr_run_scores_them() {
         serde_json::to_string(&scored).unwrap(),
         serde_json::to_string(&run.summary).unwrap()
     );
-    let mut csv = csv::Reader::from_path(run.csv_path.unwrap()).unwrap();
-    let header = csv.headers().unwrap().clone();
-    let column = |name: &str| header.iter().position(|h| h.starts_with(name)).unwrap();
-    let (right, left) = (
-        column("torque_applied_right"),
-        column("torque_applied_left"),
-    );
-    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
-    assert!(
-        rows.len() >= 3000,
-        "every physics step recorded: {} rows",
-        rows.len()
-    );
-    for (i, side) in [(right, 0), (left, 1)] {
-        let tau: Vec<f64> = rows.iter().map(|r| r[i].parse().unwrap()).collect();
+    let csv = run.csv_path.unwrap();
+    for (column, side) in [
+        ("torque_applied_right [N*m]", 0),
+        ("torque_applied_left [N*m]", 1),
+    ] {
+        let tau = common::csv_column(&csv, column);
+        assert!(
+            tau.len() >= 3000,
+            "every physics step recorded: {} rows",
+            tau.len()
+        );
         let variation: f64 = tau.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
         let metric = run.summary.metrics.torque_variation[side];
         assert!(variation > 1.0, "the torque moves: {variation} N·m");
@@ -317,7 +302,7 @@ fn candidates_are_scored_as_twmr_run_scores_them() {
 /// ends with the log and result of an uninterrupted tune.
 #[test]
 fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
-    let dir = fresh_dir("sigterm");
+    let dir = temp_dir("sigterm");
     let body = TWO_OBJECTIVES.replace("evaluations = 17", "evaluations = 41");
     let path = tune_file(&dir, "two", "", &body);
     let tune_into = |out: &Path| {
@@ -368,7 +353,7 @@ fn a_tune_stopped_by_sigterm_resumes_to_the_uninterrupted_result() {
 #[test]
 fn the_shipped_tune_files_load_and_plan() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/tune");
-    let out = fresh_dir("shipped");
+    let out = temp_dir("shipped");
     let mut count = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -392,7 +377,7 @@ fn the_shipped_tune_files_load_and_plan() {
 /// tune refuses it, naming the key.
 #[test]
 fn cases_that_disagree_on_a_tuned_default_are_refused() {
-    let dir = fresh_dir("disagree");
+    let dir = temp_dir("disagree");
     let path = tune_file(&dir, "one", "", ONE_GAIN);
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/circle_on_path.toml");
     let mut text = std::fs::read_to_string(&path).unwrap();
@@ -415,7 +400,7 @@ fn cases_that_disagree_on_a_tuned_default_are_refused() {
 /// an edited robot or a changed budget is refused, saying what changed (key, old → new).
 #[test]
 fn a_tune_resumes_whatever_the_spelling_and_a_refusal_says_what_changed() {
-    let dir = fresh_dir("spelling");
+    let dir = temp_dir("spelling");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for sub in ["scenes", "robots"] {
         std::fs::create_dir_all(dir.join(sub)).unwrap();
@@ -472,7 +457,7 @@ fn a_tune_resumes_whatever_the_spelling_and_a_refusal_says_what_changed() {
 /// and a tune file that is a device is refused without reading it.
 #[test]
 fn a_tune_name_outside_out_or_a_device_as_tune_file_is_refused() {
-    let dir = fresh_dir("name");
+    let dir = temp_dir("name");
     let out = dir.join("out");
     for name in ["../escaped", "/tmp/escaped", "", ".hidden"] {
         let path = tune_file(&dir, "n", "", ONE_GAIN);

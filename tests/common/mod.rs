@@ -1,4 +1,5 @@
-//! The scene-and-robot setup every integration test shares.
+//! What the integration tests share: the scene-and-robot setup, `twmr` run bounded, temporary
+//! directories and CSV columns read by their names.
 #![allow(dead_code)]
 
 use std::path::Path;
@@ -58,8 +59,8 @@ pub fn simulate(file: &str, overrides: &[&str]) -> (Status, Metrics) {
 
 /// Runs a scene with its outputs in a fresh temporary directory (kept alive by the returned
 /// guard).
-pub fn run_with_outputs(scene: &Scene, options: RunOptions) -> (RunReport, tempfile::TempDir) {
-    let dir = tempfile::tempdir().expect("temp dir");
+pub fn run_with_outputs(scene: &Scene, options: RunOptions) -> (RunReport, TempDir) {
+    let dir = temp_dir("run");
     let options = RunOptions {
         out_dir: dir.path().to_path_buf(),
         ..options
@@ -117,6 +118,22 @@ pub fn run_bounded(
     output_within(child, limit)
 }
 
+/// How long a `twmr` command of a test may take before it counts as hung: a bound on hangs,
+/// far above any command's run time, not a timing check.
+pub const TWMR_LIMIT: std::time::Duration = std::time::Duration::from_secs(300);
+
+/// `twmr ARGS` run in the package's root, bounded at [`TWMR_LIMIT`].
+pub fn twmr(args: &[&str]) -> std::process::Output {
+    twmr_within(args, TWMR_LIMIT)
+}
+
+/// `twmr ARGS` run in `cwd`, bounded at [`TWMR_LIMIT`].
+pub fn twmr_in(cwd: &Path, args: &[&str]) -> std::process::Output {
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_twmr"));
+    command.args(args).current_dir(cwd);
+    run_bounded(command, TWMR_LIMIT)
+}
+
 /// `twmr ARGS`, bounded at `limit`.
 pub fn twmr_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
     let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_twmr"));
@@ -124,12 +141,47 @@ pub fn twmr_within(args: &[&str], limit: std::time::Duration) -> std::process::O
     run_bounded(command, limit)
 }
 
-/// A fresh, empty temporary directory for the test `name` of this process.
-pub fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("twmr-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+/// A fresh, empty temporary directory for the test `name` (`twmr-test-NAME-XXXXXX`), removed
+/// when the guard drops; kept, and its path printed, when the test fails, for a look inside.
+/// It reads as a `Path` (`dir.join(..)`, `&dir`).
+pub struct TempDir(Option<tempfile::TempDir>);
+
+/// See [`TempDir`].
+pub fn temp_dir(name: &str) -> TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("twmr-test-{name}-"))
+        .tempdir()
+        .expect("a temporary directory");
+    TempDir(Some(dir))
+}
+
+impl TempDir {
+    pub fn path(&self) -> &Path {
+        self.0.as_ref().expect("not dropped").path()
+    }
+}
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.path()
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        self.path()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if let Some(dir) = self.0.take()
+            && std::thread::panicking()
+        {
+            eprintln!("kept for inspection: {}", dir.keep().display());
+        }
+    }
 }
 
 /// The names in `dir`, sorted.
@@ -145,4 +197,84 @@ pub fn listing(dir: &Path) -> Vec<String> {
 /// A process's stderr as text.
 pub fn stderr(out: &std::process::Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A CSV file read whole: its header and its rows, each cell found by its column's name.
+pub struct CsvTable {
+    pub path: std::path::PathBuf,
+    pub header: csv::StringRecord,
+    pub rows: Vec<csv::StringRecord>,
+}
+
+impl CsvTable {
+    pub fn read(path: &Path) -> CsvTable {
+        let mut reader =
+            csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let header = reader
+            .headers()
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+            .clone();
+        let rows = reader
+            .records()
+            .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+            .collect();
+        CsvTable {
+            path: path.to_path_buf(),
+            header,
+            rows,
+        }
+    }
+
+    /// The position of the column `name` (`"e_dist [m]"`, `"status"`): a missing column fails
+    /// the test, naming the file and the columns it has.
+    pub fn index(&self, name: &str) -> usize {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| {
+                panic!(
+                    "{}: no column `{name}`; the columns are {:?}",
+                    self.path.display(),
+                    self.header.iter().collect::<Vec<_>>()
+                )
+            })
+    }
+
+    /// The cell of `row` in the column `name`.
+    pub fn cell<'a>(&self, row: &'a csv::StringRecord, name: &str) -> &'a str {
+        &row[self.index(name)]
+    }
+
+    /// The cell of `row` in the column `name`, as a number.
+    pub fn number(&self, row: &csv::StringRecord, name: &str) -> f64 {
+        let text = self.cell(row, name);
+        text.parse().unwrap_or_else(|e| {
+            panic!(
+                "{}: `{name}` = {text:?} is not a number: {e}",
+                self.path.display()
+            )
+        })
+    }
+
+    /// The column `name`, as text.
+    pub fn texts(&self, name: &str) -> Vec<String> {
+        let i = self.index(name);
+        self.rows.iter().map(|r| r[i].to_string()).collect()
+    }
+
+    /// The column `name`, as numbers.
+    pub fn numbers(&self, name: &str) -> Vec<f64> {
+        self.rows.iter().map(|r| self.number(r, name)).collect()
+    }
+}
+
+/// The column `name` (`"e_dist [m]"`, header and unit as the file spells them) of the CSV file
+/// at `path`, as numbers.
+pub fn csv_column(path: &Path, name: &str) -> Vec<f64> {
+    CsvTable::read(path).numbers(name)
+}
+
+/// The column `name` of the CSV file at `path`, as text (a status, a run's name).
+pub fn csv_text_column(path: &Path, name: &str) -> Vec<String> {
+    CsvTable::read(path).texts(name)
 }
