@@ -6,19 +6,19 @@ use common::simulate as run;
 use twmr_sim::sample::Status;
 
 #[test]
-fn tracks_the_circle_within_1_mm_rms_when_started_on_it() {
+fn tracks_the_circle_within_a_quarter_millimetre_rms_when_started_on_it() {
     let (status, m) = run("scenes/circle_on_path.toml", &["ground.mu=0.7"]);
     assert_eq!(status, Status::Completed);
     assert!(m.duration > 62.0, "one lap: {:.2} s", m.duration);
     assert!(
-        m.rmse_position < 0.001,
+        m.rmse_position < 0.25e-3, // measured 0.080 mm (2026-12)
         "RMS position error {:.5} m over one lap (max {:.5} m)",
         m.rmse_position,
         m.max_position_error
     );
 }
 
-/// The paper scene converges to within 1 mm (measured: 0.06–0.17 mm; 0.8–1.5 mm with the
+/// The paper scene converges to within 0.5 mm (measured: 0.04–0.16 mm; 0.8–1.5 mm with the
 /// former contact settings; without the COM-offset terms 2.2–2.8 cm).
 fn converges(scene_file: &str) {
     let (status, m) = run(scene_file, &[]);
@@ -29,7 +29,8 @@ fn converges(scene_file: &str) {
         m.duration
     );
     assert!(
-        m.final_position_error < 0.001,
+        // measured 0.037 mm (circle), 0.054 mm (figure eight), 0.155 mm (spiral) (2026-12)
+        m.final_position_error < 0.5e-3,
         "{scene_file}: final position error {:.4} m (RMSE {:.3} m)",
         m.final_position_error,
         m.rmse_position
@@ -39,7 +40,7 @@ fn converges(scene_file: &str) {
 /// Without the COM-offset terms the velocity loop meets an unmodelled constant moment
 /// (m d v ω): the paper law holds a steady offset (measured 29.1 mm), FOPID's fractional
 /// integral I^½ over its 1 s memory shrinks it but cannot remove it (18.6 mm: I^½ of a
-/// constant is bounded by the memory), SMC's full integral removes it (0.1 mm).
+/// constant is bounded by the memory), SMC's full integral removes it (0.10 mm).
 #[test]
 fn a_constant_bias_is_shrunk_by_fopid_and_removed_by_smc() {
     let offset = |law: &str| {
@@ -55,7 +56,8 @@ fn a_constant_bias_is_shrunk_by_fopid_and_removed_by_smc() {
     };
     let (paper, fopid, smc) = (offset("paper"), offset("fopid"), offset("smc"));
     assert!(
-        paper > 0.02 && fopid < 0.8 * paper && fopid > 0.005 && smc < 0.001,
+        // smc measured 0.104 mm (2026-12)
+        paper > 0.02 && fopid < 0.8 * paper && fopid > 0.005 && smc < 0.3e-3,
         "final offsets: paper {paper:.4} m, fopid {fopid:.4} m, smc {smc:.4} m"
     );
 }
@@ -108,7 +110,9 @@ fn sliding_mode_and_fopid_laws_and_a_100_hz_controller_also_track_the_circle() {
         let (status, m) = run("scenes/circle_on_path.toml", overrides);
         assert_eq!(status, Status::Completed, "{overrides:?}");
         assert!(
-            m.rmse_position < 0.005,
+            // measured 0.114 mm (smc), 0.083 mm (fopid), 0.080 mm (fopid at 100 Hz), 0.067 mm
+            // (100 Hz) (2026-12)
+            m.rmse_position < 0.35e-3,
             "{overrides:?}: RMS position error {:.5} m",
             m.rmse_position
         );
@@ -118,7 +122,7 @@ fn sliding_mode_and_fopid_laws_and_a_100_hz_controller_also_track_the_circle() {
 #[test]
 fn com_compensation_removes_the_steady_offset_on_the_circle() {
     // Started on the 10 m circle: without the COM-offset terms the paper's law holds a steady
-    // offset (measured 28 mm RMS); with them, 0.1 mm (1.4 mm before the sideslip fix).
+    // offset (measured 28 mm RMS); with them, 0.08 mm (1.4 mm before the sideslip fix).
     let (_, off) = run(
         "scenes/circle_on_path.toml",
         &["controller.com_compensation=false"],
@@ -129,7 +133,12 @@ fn com_compensation_removes_the_steady_offset_on_the_circle() {
         "without: {:.4} m",
         off.rmse_position
     );
-    assert!(on.rmse_position < 0.003, "with: {:.4} m", on.rmse_position);
+    // measured 0.080 mm (2026-12)
+    assert!(
+        on.rmse_position < 0.25e-3,
+        "with: {:.5} m",
+        on.rmse_position
+    );
 }
 
 #[test]
@@ -140,7 +149,7 @@ fn tight_turn_has_no_sideslip_at_the_default_solver_settings() {
     let (status, default) = run("scenes/tight_turn.toml", &[]);
     assert_eq!(status, Status::Completed);
     assert!(
-        default.sideslip_ratio.abs() <= 1e-3,
+        default.sideslip_ratio.abs() <= 1.5e-4, // measured 4.9e-5 s (2026-12)
         "sideslip {:.5} s at the defaults",
         default.sideslip_ratio
     );
