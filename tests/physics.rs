@@ -53,7 +53,7 @@ fn block_decelerates_at_mu_g() {
         let expected = mu * s.physics.gravity;
         let err = (decel - expected).abs() / expected;
         assert!(
-            err < 0.03,
+            err < 5e-4, // measured 0.015 % at μ = 0.2, 0.005 % at 0.5, 0.004 % at 0.8 (2026-12)
             "μ = {mu}: deceleration {decel:.4} m/s², μg = {expected:.4} ({:.2} % off)",
             err * 100.0
         );
@@ -86,14 +86,14 @@ fn robot_at_rest_carries_its_weight_as_statics_predicts() {
     let weight = model.mass() * s.physics.gravity;
     let total: f64 = measured.iter().sum();
     assert!(
-        (total - weight).abs() / weight < 0.01,
+        (total - weight).abs() / weight < 1e-7, // measured 3.1e-8 (2026-12)
         "normal forces sum to {total:.3} N, weight {weight:.3} N"
     );
     let predicted = model.static_normal_loads(s.physics.gravity);
     for (i, name) in ["right wheel", "left wheel", "caster"].iter().enumerate() {
         let err = (measured[i] - predicted[i]).abs() / predicted[i];
         assert!(
-            err < 0.05,
+            err < 2e-3, // measured 0.017 % (wheels), 0.069 % (caster) (2026-12)
             "{name}: {:.3} N measured, {:.3} N from statics ({:.2} % off)",
             measured[i],
             predicted[i],
@@ -142,7 +142,7 @@ fn equal_small_torques_drive_straight_without_slip() {
         drift < 0.01,
         "heading drifted {drift:.3}° over {travelled:.2} m"
     );
-    assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.5}");
+    assert!(max_kappa < 1e-3, "max |slip ratio| {max_kappa:.5}"); // measured 2.8e-4 (2026-12)
 }
 
 #[test]
@@ -181,7 +181,7 @@ fn forward_drive_on_free_torques_is_unstable_at_the_rate_the_com_offset_predicts
         (slope - predicted).abs() / predicted < 0.1,
         "yaw perturbation grows {slope:.3}/m, closed form {predicted:.3}/m"
     );
-    assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.5}");
+    assert!(max_kappa < 1e-3, "max |slip ratio| {max_kappa:.5}"); // measured 2.7e-4 (2026-12)
 }
 
 #[test]
@@ -223,7 +223,7 @@ fn slip_ratio_is_zero_for_torques_below_the_traction_limit() {
             max_kappa = max_kappa.max(w.slip_ratio.abs());
         }
     }
-    assert!(max_kappa < 0.01, "max |slip ratio| {max_kappa:.4}");
+    assert!(max_kappa < 1e-3, "max |slip ratio| {max_kappa:.5}"); // measured 2.6e-4 (2026-12)
 }
 
 #[test]
@@ -260,7 +260,7 @@ fn wheels_slip_on_an_ice_patch_and_grip_off_it() {
         "reached the patch for {on_patch_steps} steps"
     );
     assert!(
-        max_slip_off < 0.01,
+        max_slip_off < 2e-6, // measured 6.0e-7 m/s (2026-12)
         "slip {max_slip_off:.4} m/s before the patch"
     );
     assert!(
@@ -309,8 +309,9 @@ fn block_sticks_below_mu_static_and_slides_at_mu_kinetic() {
     push(&mut world, 0.0, 200);
     let held = push(&mut world, 0.55, 1000);
     let vmax = held.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    // measured 0 (2026-12): static friction holds the block still, up to rounding
     assert!(
-        vmax < 1e-3,
+        vmax < 1e-6,
         "moved at {vmax:.5} m/s under 0.55 m g < μ_s m g"
     );
     let sliding = push(&mut world, 0.65, 500);
@@ -568,9 +569,9 @@ fn trace(file: &str, overrides: &[&str]) -> Vec<(f64, f64, f64)> {
 }
 
 /// On a 10° slope with every contact as grippy as the ground (the caster too), the robot held
-/// by its controller stays iff μ ≥ tan α = 0.176 (measured: 0.3 mm in 3 s at μ = 0.19), and
+/// by its controller stays iff μ ≥ tan α = 0.176 (measured: 0.21 mm in 3 s at μ = 0.19), and
 /// below slides down like a block, at g (sin α − μ cos α) (measured −0.351 m/s² at μ = 0.14
-/// against −0.351, −0.737 at 0.10 against −0.737).
+/// against −0.351, −0.737 at 0.10 against −0.737: 0.011 % and 0.008 % off).
 #[test]
 fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_block() {
     let alpha = 10f64.to_radians();
@@ -582,7 +583,7 @@ fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_bloc
     let (x1, _) = x_at(&held, 1.0);
     let (x4, _) = x_at(&held, 4.0);
     assert!(
-        (x4 - x1).abs() < 0.002,
+        (x4 - x1).abs() < 0.6e-3, // measured 0.21 mm (2026-12)
         "held at μ = 1.08 tan α: moved {:.4} m",
         x4 - x1
     );
@@ -592,7 +593,7 @@ fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_bloc
         let accel = (v4 - v1) / 3.0;
         let block = -9.81 * (alpha.sin() - mu * alpha.cos());
         assert!(
-            ((accel - block) / block).abs() < 0.03,
+            ((accel - block) / block).abs() < 4e-4, // measured 1.1e-4, 0.8e-4 (2026-12)
             "μ = {mu:.3}: slides at {accel:.4} m/s², the block at {block:.4}"
         );
     }
@@ -600,7 +601,8 @@ fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_bloc
 
 /// Driving up a 10° slope at 0.5 m/s: the wheels (the caster gives no traction) push
 /// m g sin α ≈ 17.4 N on N_R + N_L ≈ 72 N, a traction limit at μ ≈ 0.24. Well below it
-/// (μ = 0.7) the wheels do not slip (|slip velocity| < 5 mm/s, Gazebo's wheel-slip test bar);
+/// (μ = 0.7) the wheels do not slip (measured 0.4 µm/s; Gazebo's wheel-slip test bar is
+/// 5 mm/s);
 /// above it (μ = 0.2) they spin and the robot slides back.
 #[test]
 fn driving_uphill_slips_only_above_the_traction_limit() {
@@ -621,7 +623,8 @@ fn driving_uphill_slips_only_above_the_traction_limit() {
         (max_slip, x_end)
     };
     let (grip_slip, grip_x) = run_on(0.7);
-    assert!(grip_slip < 0.005, "μ = 0.7: slip {grip_slip:.4} m/s");
+    // measured 4.2e-7 m/s (2026-12)
+    assert!(grip_slip < 1.5e-6, "μ = 0.7: slip {grip_slip:e} m/s");
     assert!(grip_x > 3.5, "μ = 0.7: got to x = {grip_x:.2} m of 4");
     let (spin_slip, spin_x) = run_on(0.2);
     assert!(
