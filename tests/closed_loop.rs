@@ -12,7 +12,7 @@ fn tracks_the_circle_within_a_quarter_millimetre_rms_when_started_on_it() {
     assert!(m.duration > 62.0, "one lap: {:.2} s", m.duration);
     assert!(
         m.rmse_position < 0.25e-3, // measured 0.080 mm (2026-12)
-        "RMS position error {:.5} m over one lap (max {:.5} m)",
+        "RMS position error {:.6} m over one lap (max {:.6} m)",
         m.rmse_position,
         m.max_position_error
     );
@@ -31,7 +31,7 @@ fn converges(scene_file: &str) {
     assert!(
         // measured 0.037 mm (circle), 0.054 mm (figure eight), 0.155 mm (spiral) (2026-12)
         m.final_position_error < 0.5e-3,
-        "{scene_file}: final position error {:.4} m (RMSE {:.3} m)",
+        "{scene_file}: final position error {:.6} m (RMSE {:.3} m)",
         m.final_position_error,
         m.rmse_position
     );
@@ -58,7 +58,7 @@ fn a_constant_bias_is_shrunk_by_fopid_and_removed_by_smc() {
     assert!(
         // smc measured 0.104 mm (2026-12)
         paper > 0.02 && fopid < 0.8 * paper && fopid > 0.005 && smc < 0.3e-3,
-        "final offsets: paper {paper:.4} m, fopid {fopid:.4} m, smc {smc:.4} m"
+        "final offsets: paper {paper:.4} m, fopid {fopid:.4} m, smc {smc:.6} m"
     );
 }
 
@@ -113,7 +113,7 @@ fn sliding_mode_and_fopid_laws_and_a_100_hz_controller_also_track_the_circle() {
             // measured 0.114 mm (smc), 0.083 mm (fopid), 0.080 mm (fopid at 100 Hz), 0.067 mm
             // (100 Hz) (2026-12)
             m.rmse_position < 0.35e-3,
-            "{overrides:?}: RMS position error {:.5} m",
+            "{overrides:?}: RMS position error {:.6} m",
             m.rmse_position
         );
     }
@@ -136,7 +136,7 @@ fn com_compensation_removes_the_steady_offset_on_the_circle() {
     // measured 0.080 mm (2026-12)
     assert!(
         on.rmse_position < 0.25e-3,
-        "with: {:.5} m",
+        "with: {:.6} m",
         on.rmse_position
     );
 }
@@ -150,7 +150,7 @@ fn tight_turn_has_no_sideslip_at_the_default_solver_settings() {
     assert_eq!(status, Status::Completed);
     assert!(
         default.sideslip_ratio.abs() <= 1.5e-4, // measured 4.9e-5 s (2026-12)
-        "sideslip {:.5} s at the defaults",
+        "sideslip {:.2e} s at the defaults",
         default.sideslip_ratio
     );
     let (_, relax_only) = run(

@@ -54,7 +54,7 @@ fn block_decelerates_at_mu_g() {
         let err = (decel - expected).abs() / expected;
         assert!(
             err < 5e-4, // measured 0.015 % at μ = 0.2, 0.005 % at 0.5, 0.004 % at 0.8 (2026-12)
-            "μ = {mu}: deceleration {decel:.4} m/s², μg = {expected:.4} ({:.2} % off)",
+            "μ = {mu}: deceleration {decel:.4} m/s², μg = {expected:.4} ({:.4} % off)",
             err * 100.0
         );
     }
@@ -87,14 +87,15 @@ fn robot_at_rest_carries_its_weight_as_statics_predicts() {
     let total: f64 = measured.iter().sum();
     assert!(
         (total - weight).abs() / weight < 1e-7, // measured 3.1e-8 (2026-12)
-        "normal forces sum to {total:.3} N, weight {weight:.3} N"
+        "normal forces sum to {total:.3} N, weight {weight:.3} N ({:e} off)",
+        (total - weight).abs() / weight
     );
     let predicted = model.static_normal_loads(s.physics.gravity);
     for (i, name) in ["right wheel", "left wheel", "caster"].iter().enumerate() {
         let err = (measured[i] - predicted[i]).abs() / predicted[i];
         assert!(
             err < 2e-3, // measured 0.017 % (wheels), 0.069 % (caster) (2026-12)
-            "{name}: {:.3} N measured, {:.3} N from statics ({:.2} % off)",
+            "{name}: {:.3} N measured, {:.3} N from statics ({:.4} % off)",
             measured[i],
             predicted[i],
             err * 100.0
@@ -261,7 +262,7 @@ fn wheels_slip_on_an_ice_patch_and_grip_off_it() {
     );
     assert!(
         max_slip_off < 2e-6, // measured 6.0e-7 m/s (2026-12)
-        "slip {max_slip_off:.4} m/s before the patch"
+        "slip {max_slip_off:e} m/s before the patch"
     );
     assert!(
         min_kappa_on < -0.3,
@@ -584,7 +585,7 @@ fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_bloc
     let (x4, _) = x_at(&held, 4.0);
     assert!(
         (x4 - x1).abs() < 0.6e-3, // measured 0.21 mm (2026-12)
-        "held at μ = 1.08 tan α: moved {:.4} m",
+        "held at μ = 1.08 tan α: moved {:.6} m",
         x4 - x1
     );
     for mu in [0.8 * tan, 0.55 * tan] {
@@ -594,7 +595,7 @@ fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_bloc
         let block = -9.81 * (alpha.sin() - mu * alpha.cos());
         assert!(
             ((accel - block) / block).abs() < 4e-4, // measured 1.1e-4, 0.8e-4 (2026-12)
-            "μ = {mu:.3}: slides at {accel:.4} m/s², the block at {block:.4}"
+            "μ = {mu:.3}: slides at {accel:.5} m/s², the block at {block:.5}"
         );
     }
 }
