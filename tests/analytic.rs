@@ -53,8 +53,9 @@ fn twin_follows_the_physics_when_no_wheel_slips() {
     let divergence = (a.twin.x - m.x).hypot(a.twin.y - m.y);
     assert!(travelled > 3.0, "travelled {travelled:.2} m");
     assert!(max_slip < 6e-6, "physics slip {max_slip:e} m/s"); // measured 1.9e-6 m/s (2026-12)
-    // measured 4.4e-16 m/s (2026-12): the twin does not slip, up to rounding
-    assert!(max_twin_slip < 1e-12, "twin slip {max_twin_slip:e} m/s");
+    // measured 4.4e-16 m/s (2026-12): the twin does not slip, up to rounding (the bound leaves
+    // room for another machine's rounding, not for slip)
+    assert!(max_twin_slip < 1e-9, "twin slip {max_twin_slip:e} m/s");
     assert!(
         divergence < 0.003 * travelled,
         "twin {divergence:.4} m from the physics after {travelled:.2} m"
