@@ -8,22 +8,26 @@
 //!
 //! The data flow of one run, one module per box (see `docs/design.md#data-flow`):
 //! [`scene`] → [`robot`], [`ground`], [`trajectory`] → [`physics`] ⇄ [`control`] (and
-//! [`analytic`] beside them) → [`sim`] → [`sample::Sample`]s → [`metrics`] and [`record`] →
+//! [`analytic`] beside them) → [`sim`] → [`sample::Sample`]s → [`metrics`] and the recording →
 //! [`summary`]; [`runner`] does one run with its outputs, [`experiment`] many.
 //!
 //! The ports between the boxes live in modules of their own, so that no consumer imports its
 //! producer: [`measurement`] (what the physics measures), [`sample`] (one step as every
-//! observer sees it), [`slip`] (what counts as slip), [`normal_force`] (the assumed N).
+//! observer sees it), [`slip`] (what counts as slip), [`setup`] (what a run's boxes are built
+//! from, once).
 #![warn(missing_docs)]
 
-// Ports and shared rules: these import none of the boxes below.
-pub mod artefacts;
-pub mod initial;
-pub mod input;
+// The public surface is what a user of the library may touch: the modules below marked `pub`
+// and the types re-exported at the end. The rest is the library's own.
+
+// The ports between the boxes, and the rules they share.
+mod artefacts;
+mod initial;
 pub mod measurement;
-pub mod normal_force;
-pub mod output;
-pub mod param;
+mod normal_force;
+mod param;
+pub mod sample;
+pub mod setup;
 pub mod slip;
 
 // The boxes of the data flow.
@@ -36,16 +40,35 @@ pub mod trajectory;
 
 // The loop and its observers.
 pub mod metrics;
-pub mod record;
-pub mod sample;
-pub mod setup;
+mod record;
 pub mod sim;
 pub mod summary;
 
-// Scenes, runs and experiments.
+// Scenes, runs and studies.
 pub mod bench;
 pub mod experiment;
 pub mod plot;
 pub mod runner;
 pub mod scene;
 pub mod tune;
+
+// Reading untrusted files and writing outputs, for the command line and tools.
+pub mod input;
+pub mod output;
+
+// The types of a scene's tables and of a sample whose modules are the library's own.
+pub use artefacts::Artefacts;
+pub use initial::InitialState;
+pub use normal_force::NormalForceSource;
+pub use param::ParamError;
+pub use record::RecordParams;
+
+// The CSV's columns, each with its unit and meaning (what the recording's time series are too).
+pub use record::columns::{Column, columns, columns_with};
+
+// Where a run starts and what it ends with.
+pub use robot::RobotModel;
+pub use runner::{RunOptions, RunReport, run_scene};
+pub use sample::{Sample, Status};
+pub use scene::Scene;
+pub use sim::Simulation;

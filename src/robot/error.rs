@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-/// An error of [`RobotModel::load`]: the URDF file and what is wrong with it.
+/// An error of [`super::RobotModel::load`]: the URDF file and what is wrong with it.
 #[derive(Debug, thiserror::Error)]
 #[error("{}: {problem}", path.display())]
 pub struct RobotError {

@@ -9,7 +9,6 @@ mod static_scene;
 
 use sinks::{Layout, RrdFile, ViewerLink};
 pub use sinks::{RerunSinks, RrdTarget};
-pub use static_scene::{PLOTS, mu_color};
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rerun::{Color, RecordingStream, TimeColumn};
