@@ -112,6 +112,24 @@ impl BodyBuilder {
         warnings: &mut Vec<String>,
     ) -> Result<(), UrdfProblem> {
         self.model.links.push(link.name.clone());
+        self.add_inertial(link, pose_in_body)?;
+        let collision_shapes = self.add_collisions(link, pose_in_body, meshes, warnings)?;
+        self.add_visuals(
+            link,
+            pose_in_body,
+            materials,
+            meshes,
+            &collision_shapes,
+            warnings,
+        )
+    }
+
+    /// The link's mass and inertia, checked, as a part of the body's (in the body's frame).
+    fn add_inertial(
+        &mut self,
+        link: &urdf_rs::Link,
+        pose_in_body: &Isometry3<f64>,
+    ) -> Result<(), UrdfProblem> {
         let element = format!("link `{}`", link.name);
         let origin =
             |p: &urdf_rs::Pose| pose(p).ok_or_else(|| UrdfProblem::unphysical_origin(&element));
@@ -162,6 +180,20 @@ impl BodyBuilder {
                 r * local * r.transpose(),
             ));
         }
+        Ok(())
+    }
+
+    /// The link's collision shapes (a mesh as its convex hull), with their poses in the body.
+    fn add_collisions(
+        &mut self,
+        link: &urdf_rs::Link,
+        pose_in_body: &Isometry3<f64>,
+        meshes: &Meshes,
+        warnings: &mut Vec<String>,
+    ) -> Result<Vec<(Shape, Isometry3<f64>)>, UrdfProblem> {
+        let element = format!("link `{}`", link.name);
+        let origin =
+            |p: &urdf_rs::Pose| pose(p).ok_or_else(|| UrdfProblem::unphysical_origin(&element));
         let mut collision_shapes = Vec::new();
         for c in &link.collision {
             let shape = match shape_of(&c.geometry) {
@@ -194,6 +226,23 @@ impl BodyBuilder {
                 shape,
             });
         }
+        Ok(collision_shapes)
+    }
+
+    /// The link's visuals; a visual mesh that cannot be shown is replaced by the link's
+    /// collision shapes, with a warning.
+    fn add_visuals(
+        &mut self,
+        link: &urdf_rs::Link,
+        pose_in_body: &Isometry3<f64>,
+        materials: &HashMap<&str, [f32; 4]>,
+        meshes: &Meshes,
+        collision_shapes: &[(Shape, Isometry3<f64>)],
+        warnings: &mut Vec<String>,
+    ) -> Result<(), UrdfProblem> {
+        let element = format!("link `{}`", link.name);
+        let origin =
+            |p: &urdf_rs::Pose| pose(p).ok_or_else(|| UrdfProblem::unphysical_origin(&element));
         for v in &link.visual {
             let color = v
                 .material
@@ -232,7 +281,7 @@ impl BodyBuilder {
                          shapes instead",
                         link.name
                     ));
-                    for (shape, pose) in &collision_shapes {
+                    for (shape, pose) in collision_shapes {
                         self.model.visuals.push(VisualModel {
                             link: link.name.clone(),
                             pose: *pose,

@@ -3,12 +3,13 @@
 use super::{Accessor, Spec};
 use crate::sample::{AnalyticSample, Sample};
 
-pub(super) fn analytic_specs() -> Vec<Spec> {
+/// The per-wheel columns of the analytic models, in CSV order (each once per side).
+pub(super) const ANALYTIC: &[Spec] = {
     use Accessor::Wheel as W;
     fn a(s: &Sample) -> AnalyticSample {
         s.analytic.unwrap_or_default()
     }
-    vec![
+    &[
         (
             "twin_slip_long",
             "m/s",
@@ -129,4 +130,4 @@ pub(super) fn analytic_specs() -> Vec<Spec> {
             W(|s, i| f64::from(u8::from(a(s).no_slip_predicts_slip[i]))),
         ),
     ]
-}
+};

@@ -7,9 +7,6 @@ mod wheel;
 
 use crate::measurement::Side;
 use crate::sample::Sample;
-use analytic::analytic_specs;
-use robot::robot_specs;
-use wheel::wheel_specs;
 
 /// How a column reads its value from a sample.
 #[derive(Clone, Copy)]
@@ -65,7 +62,7 @@ type Spec = (
 pub fn columns_with(analytic: bool) -> Vec<Column> {
     let mut out = columns();
     if analytic {
-        out.extend(expand(analytic_specs()));
+        out.extend(expand(analytic::ANALYTIC));
         out.push(Column {
             name: "twin_x".into(),
             unit: "m",
@@ -86,9 +83,9 @@ pub fn columns_with(analytic: bool) -> Vec<Column> {
     out
 }
 
-fn expand(specs: Vec<Spec>) -> Vec<Column> {
+fn expand(specs: &[Spec]) -> Vec<Column> {
     let mut out = Vec::new();
-    for (name, unit, plot, description, accessor) in specs {
+    for &(name, unit, plot, description, accessor) in specs {
         for (wheel, side) in Side::BOTH.iter().enumerate() {
             out.push(Column {
                 name: format!("{name}_{}", side.name()),
@@ -105,9 +102,9 @@ fn expand(specs: Vec<Spec>) -> Vec<Column> {
 
 /// All columns, in CSV order: robot-wide first, then each wheel quantity for right and left.
 pub fn columns() -> Vec<Column> {
-    let mut out: Vec<Column> = robot_specs()
-        .into_iter()
-        .map(|(name, unit, plot, description, accessor)| Column {
+    let mut out: Vec<Column> = robot::ROBOT
+        .iter()
+        .map(|&(name, unit, plot, description, accessor)| Column {
             name: name.to_string(),
             unit,
             plot,
@@ -116,6 +113,6 @@ pub fn columns() -> Vec<Column> {
             wheel: 0,
         })
         .collect();
-    out.extend(expand(wheel_specs()));
+    out.extend(expand(wheel::WHEEL));
     out
 }

@@ -2,9 +2,10 @@
 
 use super::{Accessor, Spec};
 
-pub(super) fn robot_specs() -> Vec<Spec> {
+/// The robot-wide columns, in CSV order.
+pub(super) const ROBOT: &[Spec] = {
     use Accessor::Robot as R;
-    vec![
+    &[
         ("t", "s", None, "simulated time", R(|s| s.t)),
         ("x_ref", "m", None, "reference x", R(|s| s.reference.x)),
         ("y_ref", "m", None, "reference y", R(|s| s.reference.y)),
@@ -197,4 +198,4 @@ pub(super) fn robot_specs() -> Vec<Spec> {
             R(|s| s.artefacts.normal_share_right),
         ),
     ]
-}
+};

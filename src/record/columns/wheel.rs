@@ -2,9 +2,10 @@
 
 use super::{Accessor, Spec};
 
-pub(super) fn wheel_specs() -> Vec<Spec> {
+/// The per-wheel columns of the physics, in CSV order (each once per side).
+pub(super) const WHEEL: &[Spec] = {
     use Accessor::Wheel as W;
-    vec![
+    &[
         (
             "torque_requested",
             "N*m",
@@ -125,4 +126,4 @@ pub(super) fn wheel_specs() -> Vec<Spec> {
             W(|s, i| s.artefacts.friction_direction_error[i]),
         ),
     ]
-}
+};
