@@ -217,13 +217,7 @@ pub fn bench_table(
             header.push("name".into());
             header.extend(columns.iter().map(|(name, _)| format!("{name} [steps/s]")));
             header.push("closed_loop_rtf [1]".into());
-            header.extend(
-                report
-                    .metrics
-                    .columns()
-                    .into_iter()
-                    .map(|(name, unit, _)| format!("{name} [{unit}]")),
-            );
+            header.extend(report.metrics.columns().iter().map(|c| c.header()));
             w.write_record(&header)?;
         }
         let mut row: Vec<String> = run.assignments.iter().map(|(_, v)| v.clone()).collect();
@@ -237,13 +231,7 @@ pub fn bench_table(
             "{:.2}",
             report.closed_loop.steps_per_second * report.dt
         ));
-        row.extend(
-            report
-                .metrics
-                .columns()
-                .into_iter()
-                .map(|(_, _, v)| v.to_string()),
-        );
+        row.extend(report.metrics.columns().iter().map(|c| c.value.to_string()));
         w.write_record(&row)?;
         on_done(k + 1);
     }

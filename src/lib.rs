@@ -20,6 +20,7 @@
 pub mod artefacts;
 pub mod initial;
 pub mod input;
+pub mod load;
 pub mod measurement;
 pub mod normal_force;
 pub mod output;

@@ -402,7 +402,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             let unrecorded = outcomes
                 .iter()
-                .filter(|o| o.result().is_some_and(|r| r.status == "recording_failed"))
+                .filter(|o| {
+                    o.result()
+                        .is_some_and(|r| matches!(r.status, Status::RecordingFailed(_)))
+                })
                 .count();
             if unrecorded > 0 {
                 eprintln!(

@@ -3,7 +3,7 @@
 //! slip comparison, the CSV, the recording), and the [`Status`] a run ends with.
 
 use nalgebra::Isometry3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::analytic::AnalyticSample;
 use crate::artefacts::Artefacts;
@@ -11,8 +11,9 @@ use crate::control::Command;
 use crate::measurement::Measurement;
 use crate::trajectory::Reference;
 
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// How a run ended. Written into the summary as `"status": NAME` with the `"reason"` beside
+/// it, and read back from there (a sweep keeping a run, a merge).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "status", content = "reason")]
 pub enum Status {
     /// Ran for the whole duration.
@@ -38,6 +39,19 @@ impl Status {
             Status::Interrupted => "interrupted",
             Status::RecordingFailed(_) => "recording_failed",
         }
+    }
+
+    /// Whether the run went on to its end: neither interrupted nor cut short by its
+    /// recording (it may still have tipped over or diverged, which is its result).
+    pub fn finished(&self) -> bool {
+        !matches!(self, Status::Interrupted | Status::RecordingFailed(_))
+    }
+}
+
+impl std::fmt::Display for Status {
+    /// The short name, as the tables write it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

@@ -22,41 +22,14 @@ use crate::robot::RobotSpec;
 use crate::surface::GroundSpec;
 use crate::trajectory::TrajectorySpec;
 
-/// A scene error: always names the file, and the key where one is at fault. A key is shown
-/// cut to [`SHOWN_KEY`] characters, the message to [`SHOWN_MESSAGE`]: the error stays a
-/// readable line whatever was typed.
-#[derive(Debug, thiserror::Error)]
-#[error(
-    "{}: {}{}",
-    file.display(),
-    key.as_ref().map(|k| format!("{}: ", shorten(k, SHOWN_KEY))).unwrap_or_default(),
-    shorten(message, SHOWN_MESSAGE)
-)]
-pub struct SceneError {
-    /// The scene file.
-    pub file: PathBuf,
-    /// The dotted key at fault, if known.
-    pub key: Option<String>,
-    /// What is wrong and what was expected.
-    pub message: String,
-}
+/// A scene error: always names the file, and the key (with its line in the file, unless an
+/// override gave the value) where one is at fault. See [`crate::load::FileError`].
+pub type SceneError = crate::load::FileError;
 
-/// The longest key shown in an error, in characters.
+/// The longest key shown in an override's error, in characters.
 const SHOWN_KEY: usize = 80;
-/// The longest message shown in an error, in characters (a list of expected keys fits).
-const SHOWN_MESSAGE: usize = 1500;
 /// The longest value echoed in an error, in characters.
 const SHOWN_VALUE: usize = 80;
-
-impl SceneError {
-    fn at(file: &Path, key: impl Into<String>, message: impl Into<String>) -> Self {
-        SceneError {
-            file: file.to_path_buf(),
-            key: Some(key.into()),
-            message: message.into(),
-        }
-    }
-}
 
 /// A `--set` override that cannot be applied.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -123,11 +96,8 @@ impl Scene {
     /// Reads, overrides, deserializes and validates a scene file. The robot URDF path is
     /// resolved relative to the scene file.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
-        let text = crate::input::read_document(path).map_err(|e| SceneError {
-            file: path.to_path_buf(),
-            key: None,
-            message: format!("scene: {e}"),
-        })?;
+        let text = crate::input::read_document(path)
+            .map_err(|e| SceneError::new(path, format!("scene: {e}")))?;
         Self::from_str_with_overrides(&text, path, overrides)
     }
 
@@ -137,55 +107,27 @@ impl Scene {
         path: &Path,
         overrides: &[String],
     ) -> Result<Scene, SceneError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            SceneError {
-                file: path.to_path_buf(),
-                key: None,
-                message: format!(
-                    "{}TOML syntax: {}",
-                    line.map(|l| format!("line {l}: ")).unwrap_or_default(),
-                    e.message()
-                ),
-            }
-        })?;
+        let mut table: toml::Table = text
+            .parse()
+            .map_err(|e| SceneError::new(path, crate::load::syntax_message(text, &e)))?;
+        // Each override in turn, parsed then applied: the first bad one is reported.
+        let mut parsed = Overrides::default();
         for o in overrides {
-            apply_override(&mut table, o).map_err(|e| SceneError {
-                file: path.to_path_buf(),
-                key: Some(shorten(o.split('=').next().unwrap_or("").trim(), SHOWN_KEY)),
-                message: e.to_string(),
-            })?;
+            let one = Overrides::parse(std::slice::from_ref(o))
+                .map_err(|(key, e)| SceneError::at(path, key, e.to_string()))?;
+            one.apply_to(&mut table)
+                .map_err(|(key, e)| SceneError::at(path, key, e.to_string()))?;
+            parsed.0.extend(one.0);
         }
-        let mut scene: Scene = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
-            .map_err(|e| {
-                let key = e.path().to_string();
-                // A bad value inside the controller's flattened groups is reported at the
-                // table; find its key.
-                if key == "controller"
-                    && let Some(toml::Value::Table(t)) = table.get("controller")
-                    && let Some(inner) = ControllerParams::locate_error(t)
-                {
-                    return SceneError::at(
-                        path,
-                        format!("controller.{}", inner.key),
-                        inner.message,
-                    );
-                }
-                if key == "trajectory"
-                    && let Some(toml::Value::Table(t)) = table.get("trajectory")
-                    && let Some(inner) = crate::trajectory::TrajectorySpec::locate_error(t)
-                {
-                    let inner = inner.within("trajectory");
-                    return SceneError::at(path, inner.key, inner.message);
-                }
-                SceneError {
-                    file: path.to_path_buf(),
-                    key: (key != ".").then_some(key),
-                    message: with_values_cut(e.inner().message(), overrides),
-                }
-            })?;
+        // A value of the file is at fault on its line; one an override gave is not.
+        let on_its_line = |e: SceneError| match &e.key {
+            Some(key) if !parsed.touches(key) => {
+                let line = crate::load::line_of_key(text, key);
+                e.on_line(line)
+            }
+            _ => e,
+        };
+        let mut scene = Self::from_table(table, path, overrides).map_err(on_its_line)?;
         scene.file = path.to_path_buf();
         if scene.name.is_empty() {
             scene.name = path
@@ -193,17 +135,101 @@ impl Scene {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "scene".into());
         }
-        let base = path.parent().unwrap_or(Path::new("."));
-        if scene.robot.urdf.is_relative() {
-            scene.robot.urdf = base.join(&scene.robot.urdf);
+        scene.resolve_robot_paths(true, true);
+        scene.validate(path).map_err(on_its_line)?;
+        Ok(scene)
+    }
+
+    /// This scene with `overrides` applied, checked exactly as a scene file with them would
+    /// be: what a tune does to each candidate, without reading the file again. Paths an
+    /// override gives (`robot.urdf`) are relative to the scene file, as in the file.
+    pub fn apply(&self, overrides: &Overrides) -> Result<Scene, SceneError> {
+        let file = &self.file;
+        let mut table = toml::Table::try_from(self)
+            .map_err(|e| SceneError::new(file, format!("cannot write the scene as TOML: {e}")))?;
+        overrides
+            .apply_to(&mut table)
+            .map_err(|(key, e)| SceneError::at(file, key, e.to_string()))?;
+        let mut scene = Self::from_table(table, file, &overrides.assignments())?;
+        scene.file = file.clone();
+        if scene.name.is_empty() {
+            scene.name.clone_from(&self.name);
         }
-        for dir in &mut scene.robot.package_dirs {
-            if dir.is_relative() {
-                *dir = base.join(&*dir);
+        let urdf = overrides.touches("robot.urdf");
+        let package_dirs = overrides.touches("robot.package_dirs");
+        if !urdf {
+            scene.robot.urdf.clone_from(&self.robot.urdf);
+        }
+        if !package_dirs {
+            scene
+                .robot
+                .package_dirs
+                .clone_from(&self.robot.package_dirs);
+        }
+        scene.resolve_robot_paths(urdf, package_dirs);
+        scene.validate(file)?;
+        Ok(scene)
+    }
+
+    /// The number at the dotted `key` of the scene as resolved (defaults filled in), if the
+    /// key names a finite number: a tuned parameter's default.
+    pub fn number_at(&self, key: &str) -> Option<f64> {
+        let value = toml::Value::try_from(self).ok()?;
+        let number = match key.split('.').try_fold(&value, |v, k| v.get(k))? {
+            toml::Value::Float(v) => *v,
+            toml::Value::Integer(v) => *v as f64,
+            _ => return None,
+        };
+        number.is_finite().then_some(number)
+    }
+
+    /// Deserializes a scene table; an error names the key at fault (inside the controller's
+    /// and trajectory's flattened groups too), with the long values of `overrides` it echoes
+    /// cut.
+    fn from_table(
+        table: toml::Table,
+        path: &Path,
+        overrides: &[String],
+    ) -> Result<Scene, SceneError> {
+        serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
+            let key = e.path().to_string();
+            // A bad value inside the controller's flattened groups is reported at the
+            // table; find its key.
+            if key == "controller"
+                && let Some(toml::Value::Table(t)) = table.get("controller")
+                && let Some(inner) = ControllerParams::locate_error(t)
+            {
+                return SceneError::at(path, format!("controller.{}", inner.key), inner.message);
+            }
+            if key == "trajectory"
+                && let Some(toml::Value::Table(t)) = table.get("trajectory")
+                && let Some(inner) = crate::trajectory::TrajectorySpec::locate_error(t)
+            {
+                let inner = inner.within("trajectory");
+                return SceneError::at(path, inner.key, inner.message);
+            }
+            let message = with_values_cut(e.inner().message(), overrides);
+            if key == "." {
+                SceneError::new(path, message)
+            } else {
+                SceneError::at(path, key, message)
+            }
+        })
+    }
+
+    /// Makes the robot's relative paths (as written) relative to the scene file's folder.
+    fn resolve_robot_paths(&mut self, urdf: bool, package_dirs: bool) {
+        let base = self.file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        if urdf && self.robot.urdf.is_relative() {
+            self.robot.urdf = base.join(&self.robot.urdf);
+        }
+        if package_dirs {
+            for dir in &mut self.robot.package_dirs {
+                if dir.is_relative() {
+                    *dir = base.join(&*dir);
+                }
             }
         }
-        scene.validate(path)?;
-        Ok(scene)
     }
 
     /// Checks every value against its physical range: each table's own `validate()`, then
@@ -315,9 +341,76 @@ fn with_values_cut(message: &str, overrides: &[String]) -> String {
     message
 }
 
-/// Applies one `key=value` override to the scene table. The value is read as a TOML value
-/// (`0.2`, `true`, `"paper"`, `[1, 2]`); if it does not parse as one it is taken as a string.
-pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), OverrideError> {
+/// One `--set` override, parsed: a dotted key and a TOML value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The dotted key, e.g. `ground.mu`.
+    pub key: String,
+    /// The value it gets.
+    pub value: toml::Value,
+}
+
+/// Overrides of scene values (`--set`, a sweep's assignments, a tune's candidate), in order:
+/// a later one wins.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides(Vec<Override>);
+
+impl Overrides {
+    /// Parses `key=value` assignments; the error names the key (cut) and what is wrong.
+    pub fn parse(assignments: &[String]) -> Result<Overrides, (String, OverrideError)> {
+        assignments
+            .iter()
+            .map(|a| {
+                parse_override(a).map_err(|e| {
+                    (
+                        shorten(a.split('=').next().unwrap_or("").trim(), SHOWN_KEY),
+                        e,
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()
+            .map(Overrides)
+    }
+
+    /// Adds `key = value` (after the others, so it wins).
+    pub fn push(&mut self, key: impl Into<String>, value: toml::Value) {
+        self.0.push(Override {
+            key: key.into(),
+            value,
+        });
+    }
+
+    /// Whether an override sets `key` or a table above it.
+    pub fn touches(&self, key: &str) -> bool {
+        self.0.iter().any(|o| {
+            key == o.key
+                || key
+                    .strip_prefix(o.key.as_str())
+                    .is_some_and(|rest| rest.starts_with('.'))
+        })
+    }
+
+    /// The overrides as `key=value` text (for an error that echoes a value).
+    pub fn assignments(&self) -> Vec<String> {
+        self.0
+            .iter()
+            .map(|o| format!("{}={}", o.key, o.value))
+            .collect()
+    }
+
+    /// Sets each key in a scene table, creating the tables on the way; the error names the
+    /// key (cut).
+    pub fn apply_to(&self, table: &mut toml::Table) -> Result<(), (String, OverrideError)> {
+        for o in &self.0 {
+            set_key(table, &o.key, o.value.clone()).map_err(|e| (shorten(&o.key, SHOWN_KEY), e))?;
+        }
+        Ok(())
+    }
+}
+
+/// Parses one `key=value` override. The value is read as a TOML value (`0.2`, `true`,
+/// `"paper"`, `[1, 2]`); if it does not parse as one it is taken as a string.
+fn parse_override(assignment: &str) -> Result<Override, OverrideError> {
     let shown = || shorten(&assignment.escape_debug().to_string(), SHOWN_VALUE);
     let not_key_value = || OverrideError::NotKeyValue(shown());
     if assignment.contains(|c: char| c.is_control()) {
@@ -329,15 +422,23 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), O
     if key.is_empty() {
         return Err(not_key_value());
     }
-    let parsed: toml::Value = match format!("v = {value}").parse::<toml::Table>() {
+    let value: toml::Value = match format!("v = {value}").parse::<toml::Table>() {
         Ok(mut t) => t.remove("v").expect("just parsed"),
         Err(_) => toml::Value::String(value.to_string()),
     };
+    Ok(Override {
+        key: key.to_string(),
+        value,
+    })
+}
+
+/// Sets the dotted `key` of `table` to `value`, creating the tables on the way.
+fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), OverrideError> {
     let parts: Vec<&str> = key.split('.').collect();
     let mut current = table;
     for (i, part) in parts.iter().enumerate() {
         if i + 1 == parts.len() {
-            current.insert((*part).to_string(), parsed);
+            current.insert((*part).to_string(), value);
             return Ok(());
         }
         let entry = current
@@ -354,4 +455,54 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), O
         };
     }
     Ok(())
+}
+
+/// Applies one `key=value` override to the scene table (see [`Overrides`]).
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), OverrideError> {
+    let o = parse_override(assignment)?;
+    set_key(table, &o.key, o.value)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shipped scene, with overrides applied to the loaded scene, is the scene loaded
+    /// with them from its file: what a tune's candidates rely on.
+    #[test]
+    fn applying_overrides_to_a_scene_is_loading_it_with_them() {
+        let json = |s: &Scene| serde_json::to_string(s).unwrap();
+        let mut files: Vec<PathBuf> = ["scenes", "scenes/examples"]
+            .iter()
+            .flat_map(|d| std::fs::read_dir(d).unwrap())
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        files.sort();
+        assert!(files.len() > 10);
+        for file in &files {
+            let scene = Scene::load(file, &[]).unwrap();
+            assert_eq!(
+                json(&scene.apply(&Overrides::default()).unwrap()),
+                json(&scene)
+            );
+            let set = ["controller.k1=2.5".to_string(), "duration=3".to_string()];
+            let mut overrides = Overrides::default();
+            overrides.push("controller.k1", toml::Value::Float(2.5));
+            overrides.push("duration", toml::Value::Integer(3));
+            let applied = scene.apply(&overrides).unwrap();
+            assert_eq!(
+                json(&applied),
+                json(&Scene::load(file, &set).unwrap()),
+                "{file:?}"
+            );
+            assert_eq!(applied.number_at("controller.k1"), Some(2.5));
+            assert_eq!(applied.number_at("robot"), None);
+        }
+        let scene = Scene::load(Path::new("scenes/circle.toml"), &[]).unwrap();
+        let mut bad = Overrides::default();
+        bad.push("controller.k1", toml::Value::Float(-1.0));
+        let e = scene.apply(&bad).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("controller.k1"), "{e}");
+    }
 }

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::metrics::Metrics;
 use crate::robot::RobotModel;
@@ -11,7 +11,7 @@ use crate::sample::Status;
 use crate::scene::Scene;
 
 /// What the robot model resolved to, for the record.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RobotFigures {
     /// Total mass (kg).
     pub mass: f64,
@@ -48,8 +48,9 @@ impl RobotFigures {
     }
 }
 
-/// The summary of one run.
-#[derive(Debug, Clone, Serialize)]
+/// The summary of one run, as written and as read back (by a sweep keeping a run, a merge):
+/// [`Summary::read`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     /// Scene name.
     pub scene_name: String,
@@ -69,18 +70,18 @@ pub struct Summary {
 }
 
 /// Definitions of the summary's figures, written into the file beside them.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Definitions {
     /// RMSE.
-    pub rmse_position: &'static str,
+    pub rmse_position: String,
     /// RMSE after the start-up transient.
     pub rmse_after_transient: String,
     /// Slip.
     pub slipping: String,
     /// Energy.
-    pub energy: &'static str,
+    pub energy: String,
     /// Torque variation.
-    pub torque_variation: &'static str,
+    pub torque_variation: String,
 }
 
 impl Summary {
@@ -97,19 +98,25 @@ impl Summary {
             status,
             steps,
             definitions: Definitions {
-                rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)",
+                rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)".into(),
                 rmse_after_transient: format!(
                     "as rmse_position, over the physics steps from t = {} s on (null for a shorter run)",
                     crate::metrics::TRANSIENT
                 ),
                 slipping: scene.physics.slip_criterion().describe(),
-                energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt",
-                torque_variation: "total variation of each wheel's applied torque, sum over physics steps k of |tau_k - tau_(k-1)|",
+                energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt".into(),
+                torque_variation: "total variation of each wheel's applied torque, sum over physics steps k of |tau_k - tau_(k-1)|".into(),
             },
             metrics,
             robot: RobotFigures::new(model, scene.physics.gravity),
             scene: scene.clone(),
         }
+    }
+
+    /// The summary in the file `path`, if it is a regular file within
+    /// [`crate::input::DOCUMENT_LIMIT`] that reads as a summary of this version.
+    pub fn read(path: &Path) -> Option<Summary> {
+        serde_json::from_str(&crate::input::read_document(path).ok()?).ok()
     }
 
     /// Writes the summary as pretty JSON, atomically (a partial file never stands).

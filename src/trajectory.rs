@@ -336,7 +336,7 @@ mod tests {
         for (trajectory, must) in [
             (
                 "type = \"lissajous\"\ncenter = [0.0, 0.0]\namplitude = [1.0]\nomega = [0.1, 0.2]",
-                "s.toml: trajectory.amplitude: got [1.0], expected two numbers [ax, ay] (m)",
+                "s.toml: line 5: trajectory.amplitude: got [1.0], expected two numbers [ax, ay] (m)",
             ),
             (
                 "type = \"lissajous\"\ncenter = [0.0, 0.0]\namplitude = [1.0, 2.0]\nomega = [0.1, 0.2, 0.3]",

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use twmr_sim::tune::{Evaluation, Tune, TuneSpec};
+use twmr_sim::tune::{Evaluation, Feasibility, Tune, TuneSpec};
 
 /// An empty directory of this test process, named `name`.
 fn fresh_dir(name: &str) -> PathBuf {
@@ -131,7 +131,7 @@ seed = 3
     let infeasible: Vec<&Evaluation> = evaluations.iter().filter(|e| !e.feasible()).collect();
     assert!(!evaluations[0].feasible(), "the default slips too long");
     let best = best.expect("a feasible candidate");
-    assert!(best.feasible() && best.status == "ok");
+    assert!(best.feasible() && best.feasibility == Feasibility::Feasible);
     assert!(
         infeasible
             .iter()

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 
 use super::fingerprint::differences;
-use super::record::{RunRecord, read_json, with_comparison};
-use super::{Outcome, RunResult, SweepPlan, write_outputs};
+use super::record::{RunRecord, with_comparison};
+use super::{Outcome, SweepPlan, write_outputs};
 use crate::input::check_file_name;
+use crate::summary::Summary;
 
 /// Joins the folders of a sharded sweep: the plan is read from the first folder's
 /// `sweep.json`, which every other folder's must equal (else the error says which key of the
@@ -48,16 +49,15 @@ pub fn merge(
                     if let Some(error) = record.error {
                         return Some(Outcome::Failed(error));
                     }
-                    let summary = read_json(&d.join(format!("{}.summary.json", run.name)))?;
+                    let summary = Summary::read(&d.join(format!("{}.summary.json", run.name)))?;
                     let compare = d.join(format!("{}.compare.json", run.name));
                     Some(Outcome::Kept(with_comparison(&summary, &compare)))
                 })
                 .collect();
-            let status = |o: &Outcome| o.result().map(|r: &RunResult| r.status.clone());
             found
                 .iter()
                 .find(|o| o.done())
-                .or_else(|| found.iter().find(|o| status(o).is_some()))
+                .or_else(|| found.iter().find(|o| o.result().is_some()))
                 .or(found.first())
                 .cloned()
                 .unwrap_or(Outcome::NotStarted)

@@ -30,13 +30,16 @@ use serde::{Deserialize, Serialize};
 use crate::output::write_atomically;
 use crate::robot::RobotModel;
 use crate::runner::{RunOptions, load_robot};
+use crate::sample::Status;
 use crate::scene::Scene;
 use fingerprint::{describe_differences, run_fingerprint, scene_without_paths};
 pub use merge::merge;
 use names::{check_distinct_names, name_part, unquoted};
 use record::{kept_result, run_one};
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
-pub use table::{check_metrics, markdown_table, result_of, significant, write_table};
+pub use table::{
+    ComparisonFigures, check_metrics, markdown_table, result_of, significant, write_table,
+};
 
 /// Most runs a sweep may plan.
 pub const MAX_RUNS: usize = 100_000;
@@ -137,8 +140,8 @@ impl Shard {
 /// hundred bytes, so that a sweep's memory stays flat in the number of runs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
-    /// `completed`, `interrupted`, ...
-    pub status: String,
+    /// How the run ended.
+    pub status: Status,
     /// [`crate::metrics::Metrics::columns`] values, in table order.
     pub metrics: Vec<f64>,
     /// Its analytic-versus-physics figures ([`table::comparison_of`]); empty without `--compare`.
@@ -173,7 +176,8 @@ impl Outcome {
 
     /// Whether the run is done (has a result that is not `interrupted`).
     pub fn done(&self) -> bool {
-        self.result().is_some_and(|r| r.status != "interrupted")
+        self.result()
+            .is_some_and(|r| !matches!(r.status, Status::Interrupted))
     }
 }
 
@@ -335,8 +339,9 @@ impl Sweep {
     /// the user: the keys of the base scenes that differ (old → new) and how many runs' robots
     /// changed. Runs whose inputs changed are run again; this says why.
     pub fn changes_since_last_run(&self) -> Vec<String> {
-        let Some(before) = record::read_json(&self.dir.join("sweep.json"))
-            .and_then(|v| serde_json::from_value::<SweepPlan>(v).ok())
+        let Some(before) = crate::input::read_document(&self.dir.join("sweep.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str::<SweepPlan>(&text).ok())
         else {
             return Vec::new();
         };

@@ -9,9 +9,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::fingerprint::scene_without_paths;
+use super::table::ComparisonFigures;
 use super::{Outcome, RunResult, SweepRun, result_of};
 use crate::output::write_atomically;
 use crate::runner::{OutputPaths, RunOptions, run_scene};
+use crate::summary::Summary;
 use std::sync::atomic::AtomicBool;
 
 /// The record of one run.
@@ -33,7 +35,7 @@ impl RunRecord {
 
     /// The record of run `name` in `dir`, if there is one that parses.
     pub fn read(dir: &Path, name: &str) -> Option<RunRecord> {
-        serde_json::from_value(read_json(&Self::path(dir, name))?).ok()
+        serde_json::from_str(&crate::input::read_document(&Self::path(dir, name)).ok()?).ok()
     }
 
     /// Writes it (atomically) as the record of run `name` in `dir`.
@@ -76,21 +78,11 @@ pub fn run_one(
             .as_ref()
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let report = run_scene(&run.scene, model, options, interrupt, |_| {})?;
-        let comparison = match &report.comparison {
-            Some((c, _)) => super::table::comparison_of(&serde_json::to_value(c)?),
-            None => Vec::new(),
-        };
-        Ok(RunResult {
-            comparison,
-            status: report.summary.status.name().to_string(),
-            metrics: report
-                .summary
-                .metrics
-                .columns()
-                .into_iter()
-                .map(|c| c.2)
-                .collect(),
-        })
+        let comparison = report
+            .comparison
+            .as_ref()
+            .map(|(c, _)| ComparisonFigures::of(c));
+        Ok(result_of(&report.summary, comparison.as_ref()))
     })();
     let record = RunRecord {
         fingerprint: fingerprint.to_string(),
@@ -111,13 +103,14 @@ pub fn kept_result(run: &SweepRun, fingerprint: &str, options: &RunOptions) -> O
         return None;
     }
     let paths = OutputPaths::new(&options.out_dir, &run.scene);
-    let summary = read_json(&paths.summary)?;
-    let finished = !matches!(
-        summary["status"].as_str(),
-        Some("interrupted" | "recording_failed") | None
-    );
-    let scene = serde_json::to_value(&run.scene).ok()?;
-    let same_scene = scene_without_paths(&summary["scene"]) == scene_without_paths(&scene);
+    let summary = Summary::read(&paths.summary)?;
+    let finished = summary.status.finished();
+    let scene_of = |s| {
+        serde_json::to_value(s)
+            .ok()
+            .map(|v| scene_without_paths(&v))
+    };
+    let same_scene = scene_of(&summary.scene)? == scene_of(&run.scene)?;
     let files = (!options.csv || paths.csv.is_file())
         && (!options.rrd || paths.rrd.is_file())
         && (!run.scene.analytic.enabled || paths.compare.is_file());
@@ -125,11 +118,6 @@ pub fn kept_result(run: &SweepRun, fingerprint: &str, options: &RunOptions) -> O
 }
 
 /// What the table needs of a run's `summary`, with its comparison if `compare_path` has one.
-pub fn with_comparison(summary: &serde_json::Value, compare_path: &Path) -> RunResult {
-    result_of(summary, read_json(compare_path).as_ref())
-}
-
-/// A JSON file, if it is a regular file within [`crate::input::DOCUMENT_LIMIT`] that parses.
-pub fn read_json(path: &Path) -> Option<serde_json::Value> {
-    serde_json::from_str(&crate::input::read_document(path).ok()?).ok()
+pub fn with_comparison(summary: &Summary, compare_path: &Path) -> RunResult {
+    result_of(summary, ComparisonFigures::read(compare_path).as_ref())
 }

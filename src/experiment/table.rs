@@ -5,17 +5,16 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+use serde::Deserialize;
+
 use super::{Outcome, RunResult, SweepPlan};
-use crate::metrics::{Metrics, columns_of};
+use crate::metrics::{MetricColumns, Metrics, SlipComparison};
 use crate::output::PartialFile;
+use crate::summary::Summary;
 
 /// The metric columns, `name [unit]`, in table order.
-fn metric_headers() -> Vec<(String, &'static str)> {
-    Metrics::new(1e-3)
-        .columns()
-        .into_iter()
-        .map(|(name, unit, _)| (name, unit))
-        .collect()
+fn metric_headers() -> MetricColumns {
+    Metrics::headers()
 }
 
 /// The analytic-versus-physics figures of a run's comparison (`.compare.json`, `--compare`)
@@ -35,40 +34,66 @@ fn comparison_headers() -> Vec<String> {
         .collect()
 }
 
-/// A comparison's figures (JSON) in [`comparison_headers`] order; null (no onset) is NaN.
-pub fn comparison_of(comparison: &serde_json::Value) -> Vec<f64> {
-    COMPARISON_COLUMNS
-        .iter()
-        .flat_map(|(name, _)| (0..2).map(move |i| comparison[name][i].as_f64().unwrap_or(f64::NAN)))
-        .collect()
+/// What the table carries of a run's comparison, [`COMPARISON_COLUMNS`] in order, as read
+/// back from its `.compare.json` (null, no onset, as NaN).
+#[derive(Debug, Clone, Deserialize)]
+pub struct ComparisonFigures {
+    rms_slip_difference_predict: [Option<f64>; 2],
+    rms_slip_difference_twin: [Option<f64>; 2],
+    onset_difference_predict: [Option<f64>; 2],
+    onset_difference_paper: [Option<f64>; 2],
 }
 
-/// What the table needs of a run's summary (as JSON), and of its comparison if it has one:
-/// its status and metrics in table order.
-pub fn result_of(summary: &serde_json::Value, comparison: Option<&serde_json::Value>) -> RunResult {
-    let values = columns_of(&summary["metrics"]);
+impl ComparisonFigures {
+    /// The figures of a comparison just made.
+    pub fn of(c: &SlipComparison) -> Self {
+        ComparisonFigures {
+            rms_slip_difference_predict: c.rms_slip_difference_predict.map(Some),
+            rms_slip_difference_twin: c.rms_slip_difference_twin.map(Some),
+            onset_difference_predict: c.onset_difference_predict,
+            onset_difference_paper: c.onset_difference_paper,
+        }
+    }
+
+    /// The comparison in the file `path`, if there is one that reads.
+    pub fn read(path: &Path) -> Option<Self> {
+        serde_json::from_str(&crate::input::read_document(path).ok()?).ok()
+    }
+
+    /// The values in [`comparison_headers`] order, right then left of each.
+    pub fn values(&self) -> Vec<f64> {
+        [
+            self.rms_slip_difference_predict,
+            self.rms_slip_difference_twin,
+            self.onset_difference_predict,
+            self.onset_difference_paper,
+        ]
+        .iter()
+        .flatten()
+        .map(|v| v.unwrap_or(f64::NAN))
+        .collect()
+    }
+}
+
+/// What the table needs of a run's summary, and of its comparison if it has one: its status
+/// and metrics in table order.
+pub fn result_of(summary: &Summary, comparison: Option<&ComparisonFigures>) -> RunResult {
     RunResult {
-        comparison: comparison.map(comparison_of).unwrap_or_default(),
-        status: summary["status"].as_str().unwrap_or("unknown").to_string(),
-        metrics: metric_headers()
-            .iter()
-            .map(|(name, _)| {
-                values
-                    .iter()
-                    .find(|(n, _, _)| n == name)
-                    .map_or(f64::NAN, |c| c.2)
-            })
-            .collect(),
+        comparison: comparison
+            .map(ComparisonFigures::values)
+            .unwrap_or_default(),
+        status: summary.status.clone(),
+        metrics: summary.metrics.columns().values(),
     }
 }
 
 /// A run's status in the table.
-fn status_of(outcome: &Outcome) -> String {
+fn status_of(outcome: &Outcome) -> &'static str {
     match outcome {
-        Outcome::Ran(r) | Outcome::Kept(r) => r.status.clone(),
-        Outcome::Failed(_) => "failed".into(),
-        Outcome::NotStarted => "not_started".into(),
-        Outcome::OtherShard => "other_shard".into(),
+        Outcome::Ran(r) | Outcome::Kept(r) => r.status.name(),
+        Outcome::Failed(_) => "failed",
+        Outcome::NotStarted => "not_started",
+        Outcome::OtherShard => "other_shard",
     }
 }
 
@@ -83,7 +108,7 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
     let metrics = metric_headers();
     let mut header: Vec<String> = plan.keys.clone();
     header.extend(["name".to_string(), "status".to_string()]);
-    header.extend(metrics.iter().map(|(n, u)| format!("{n} [{u}]")));
+    header.extend(metrics.iter().map(|c| c.header()));
     // Analytic versus physics, when the runs ran the analytic models (--compare).
     let compared = outcomes
         .iter()
@@ -99,7 +124,7 @@ pub fn write_table(plan: &SweepPlan, outcomes: &[Outcome], path: &Path) -> anyho
         }
         let mut row = run.values.clone();
         row.push(run.name.clone());
-        row.push(status_of(outcome));
+        row.push(status_of(outcome).to_string());
         if let Some(result) = outcome.result() {
             row.extend(result.metrics.iter().map(|v| v.to_string()));
             if compared {
@@ -127,15 +152,11 @@ pub fn check_metrics(columns: &[String]) -> anyhow::Result<Vec<usize>> {
     columns
         .iter()
         .map(|c| {
-            metrics.iter().position(|(n, _)| n == c).with_context(|| {
+            metrics.iter().position(|m| m.name == *c).with_context(|| {
                 format!(
                     "table column `{}` (--table, [table] columns) is not a metric; expected one of: {}",
                     crate::input::shorten(c, 80),
-                    metrics
-                        .iter()
-                        .map(|(n, _)| n.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    metrics.names()
                 )
             })
         })
@@ -152,18 +173,17 @@ pub fn markdown_table(
     let metrics = metric_headers();
     let units = check_metrics(columns)?;
     let mut md = String::new();
-    let head: Vec<String> = plan
-        .keys
-        .iter()
-        .cloned()
-        .chain(std::iter::once("status".to_string()))
-        .chain(
-            columns
-                .iter()
-                .zip(&units)
-                .map(|(c, &i)| format!("{c} [{}]", metrics[i].1)),
-        )
-        .collect();
+    let head: Vec<String> =
+        plan.keys
+            .iter()
+            .cloned()
+            .chain(std::iter::once("status".to_string()))
+            .chain(
+                columns.iter().zip(&units).map(|(c, &i)| {
+                    format!("{c} [{}]", metrics.iter().nth(i).map_or("", |m| m.unit))
+                }),
+            )
+            .collect();
     md.push_str(&format!("| {} |\n", head.join(" | ")));
     md.push_str(&format!("|{}\n", " --- |".repeat(head.len())));
     for (run, outcome) in plan.runs.iter().zip(outcomes) {
@@ -177,7 +197,7 @@ pub fn markdown_table(
             .iter()
             .map(|v| v.trim_matches('"').to_string())
             .collect();
-        row.push(status_of(outcome));
+        row.push(status_of(outcome).to_string());
         for &i in &units {
             row.push(significant(metrics_of.map_or(f64::NAN, |m| m[i]), 4));
         }

@@ -1,7 +1,7 @@
 //! Figures of merit of a run, accumulated over every physics step, and the comparison of
 //! analytic and contact-physics slip. Both are observers fed the run's [`Sample`]s.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 mod comparison;
 
@@ -14,8 +14,9 @@ use crate::sample::Sample;
 /// counts from here on.
 pub const TRANSIENT: f64 = 20.0;
 
-/// Running figures of merit.
-#[derive(Debug, Clone, Serialize)]
+/// Running figures of merit. Serialised into the summary (non-finite figures as null) and read
+/// back from there (null as NaN); the running sums are not written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Metrics {
     #[serde(skip)]
     dt: f64,
@@ -36,53 +37,73 @@ pub struct Metrics {
     #[serde(skip)]
     last_torque: Option<[f64; 2]>,
     /// √(mean over steps of e_x² + e_y²), world-frame position error of Q (m).
+    #[serde(deserialize_with = "nullable::number")]
     pub rmse_position: f64,
     /// The same after the start-up transient, over the steps from t = [`TRANSIENT`] on (m);
     /// NaN for a shorter run.
+    #[serde(deserialize_with = "nullable::number")]
     pub rmse_after_transient: f64,
     /// √(mean of e_x²) (m).
+    #[serde(deserialize_with = "nullable::number")]
     pub rmse_x: f64,
     /// √(mean of e_y²) (m).
+    #[serde(deserialize_with = "nullable::number")]
     pub rmse_y: f64,
     /// max over steps of √(e_x² + e_y²) (m).
+    #[serde(deserialize_with = "nullable::number")]
     pub max_position_error: f64,
     /// √(e_x² + e_y²) at the last step (m).
+    #[serde(deserialize_with = "nullable::number")]
     pub final_position_error: f64,
     /// |θ_e| at the last step (rad).
+    #[serde(deserialize_with = "nullable::number")]
     pub final_heading_error: f64,
     /// Time each wheel spent slipping `[right, left]` (s).
+    #[serde(deserialize_with = "nullable::pair")]
     pub slip_time: [f64; 2],
     /// max |κ| `[right, left]` while in contact.
+    #[serde(deserialize_with = "nullable::pair")]
     pub max_slip_ratio: [f64; 2],
     /// max |slip velocity| `[right, left]` (m/s).
+    #[serde(deserialize_with = "nullable::pair")]
     pub max_slip_speed: [f64; 2],
     /// Positive mechanical work of the motors, ∫ Σ max(τ_i γ̇_i, 0) dt (J).
+    #[serde(deserialize_with = "nullable::number")]
     pub energy: f64,
     /// max |applied torque| `[right, left]` (N·m).
+    #[serde(deserialize_with = "nullable::pair")]
     pub max_torque: [f64; 2],
     /// Total variation of the applied torque, Σ_k |τ_k − τ_(k−1)| over the steps
     /// `[right, left]` (N·m): how much the control signal moves (its continuity, the paper's
     /// sec. 6 second objective); a constant torque gives 0, chattering a large value.
+    #[serde(deserialize_with = "nullable::pair")]
     pub torque_variation: [f64; 2],
     /// Mean sideslip of Q per unit centripetal acceleration, w/(u·ω), over the steps that turn
     /// (|u·ω| ≥ 0.05 m/s²) with no wheel slipping (s); null if there are none. Rigid rolling
     /// contacts allow 0.
+    #[serde(deserialize_with = "nullable::number")]
     pub sideslip_ratio: f64,
     /// max |w| over those steps (m/s).
+    #[serde(deserialize_with = "nullable::number")]
     pub max_sideslip_speed: f64,
     /// Mean angle between each sliding wheel's friction force and −(its slip velocity)
     /// `[right, left]` (rad); null if the wheel never slides. Coulomb's law says 0.
+    #[serde(deserialize_with = "nullable::pair")]
     pub friction_direction_error: [f64; 2],
     /// Largest such angle `[right, left]` (rad).
+    #[serde(deserialize_with = "nullable::pair")]
     pub max_friction_direction_error: [f64; 2],
     /// Mean share of the total lateral friction force that the right wheel carries, over the
     /// steps with |ΣF_y| ≥ 1 N (null if none): the solver's pick of a statically
     /// indeterminate split.
+    #[serde(deserialize_with = "nullable::number")]
     pub lateral_force_share_right: f64,
     /// Mean share of the wheels' normal load on the right wheel over the same steps: what
     /// lateral force ∝ N (a compliant tyre) would give.
+    #[serde(deserialize_with = "nullable::number")]
     pub normal_share_right: f64,
     /// Simulated time covered (s).
+    #[serde(deserialize_with = "nullable::number")]
     pub duration: f64,
 }
 
@@ -221,39 +242,145 @@ struct ArtefactSums {
     normal_share: Mean,
 }
 
-impl Metrics {
-    /// Every figure as (column name, unit, value), in the order of the type's fields, per-wheel
-    /// pairs split into `_right` and `_left`: the sweep table lists exactly these, so it cannot
-    /// drift from the type.
-    pub fn columns(&self) -> Vec<(String, &'static str, f64)> {
-        columns_of(&serde_json::to_value(self).expect("metrics serialize"))
+/// One figure of merit as a table column: `name [unit]` and its value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricColumn {
+    /// The column name: the field's, with `_right` or `_left` for a per-wheel pair.
+    pub name: String,
+    /// Its unit, as the field's doc comment gives it (`m`, `N*m`, `1`).
+    pub unit: &'static str,
+    /// The figure (NaN where not defined).
+    pub value: f64,
+}
+
+impl MetricColumn {
+    /// The table header, `name [unit]`.
+    pub fn header(&self) -> String {
+        format!("{} [{}]", self.name, self.unit)
     }
 }
 
-/// The columns of [`Metrics::columns`] from metrics as their JSON (a summary's `metrics`):
-/// a pair per wheel becomes `NAME_right` and `NAME_left`; null (non-finite) becomes NaN.
-pub fn columns_of(value: &serde_json::Value) -> Vec<(String, &'static str, f64)> {
-    let mut out = Vec::new();
-    let Some(value) = value.as_object() else {
-        return out;
-    };
-    for (name, v) in value {
-        let unit = unit_of(name);
-        match v {
-            serde_json::Value::Array(pair) => {
-                for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
-                    out.push((format!("{name}_{}", side.name()), unit, number(v)));
-                }
-            }
-            v => out.push((name.clone(), unit, number(v))),
-        }
+/// Every figure of a run's [`Metrics`] as columns, in the order of the type's fields.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricColumns(Vec<MetricColumn>);
+
+impl MetricColumns {
+    /// The columns, in order.
+    pub fn iter(&self) -> std::slice::Iter<'_, MetricColumn> {
+        self.0.iter()
     }
-    out
+
+    /// How many columns.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// The values, in order.
+    pub fn values(&self) -> Vec<f64> {
+        self.0.iter().map(|c| c.value).collect()
+    }
+
+    /// The column named `name`.
+    pub fn get(&self, name: &str) -> Option<&MetricColumn> {
+        self.0.iter().find(|c| c.name == name)
+    }
+
+    /// The value of `metric`: the column of that name, or the sum of the pair
+    /// `metric_right` + `metric_left` (`slip_time`, `torque_variation`).
+    pub fn value_of(&self, metric: &str) -> Option<f64> {
+        if let Some(c) = self.get(metric) {
+            return Some(c.value);
+        }
+        let side = |s: &str| self.get(&format!("{metric}_{s}")).map(|c| c.value);
+        Some(side("right")? + side("left")?)
+    }
+
+    /// The unit of `metric` (a column, or a pair's name); empty if it is neither.
+    pub fn unit_of(&self, metric: &str) -> &'static str {
+        self.0
+            .iter()
+            .find(|c| c.name == metric || c.name == format!("{metric}_right"))
+            .map_or("", |c| c.unit)
+    }
+
+    /// The column names, comma-separated (for an error listing what was expected).
+    pub fn names(&self) -> String {
+        self.0
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl<'a> IntoIterator for &'a MetricColumns {
+    type Item = &'a MetricColumn;
+    type IntoIter = std::slice::Iter<'a, MetricColumn>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.iter()
+    }
+}
+
+impl Metrics {
+    /// Every figure as a column, in the order of the type's fields, per-wheel pairs split into
+    /// `_right` and `_left`: the sweep table lists exactly these, so it cannot drift from the
+    /// type.
+    pub fn columns(&self) -> MetricColumns {
+        let value = serde_json::to_value(self).expect("metrics serialize");
+        let mut out = Vec::new();
+        for (name, v) in value.as_object().into_iter().flatten() {
+            let unit = unit_of(name);
+            match v {
+                serde_json::Value::Array(pair) => {
+                    for (side, v) in crate::robot::Side::BOTH.iter().zip(pair) {
+                        out.push(MetricColumn {
+                            name: format!("{name}_{}", side.name()),
+                            unit,
+                            value: number(v),
+                        });
+                    }
+                }
+                v => out.push(MetricColumn {
+                    name: name.clone(),
+                    unit,
+                    value: number(v),
+                }),
+            }
+        }
+        MetricColumns(out)
+    }
+
+    /// The columns every run has, without a run's values: the table's header.
+    pub fn headers() -> MetricColumns {
+        Metrics::new(1e-3).columns()
+    }
 }
 
 /// A JSON number back as f64 (non-finite values serialize as null).
 fn number(v: &serde_json::Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// Figures that serialise a non-finite value as null, read back as NaN.
+mod nullable {
+    use serde::{Deserialize, Deserializer};
+
+    /// A figure, null as NaN.
+    pub fn number<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    /// A per-wheel pair, each null as NaN.
+    pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        let pair = <[Option<f64>; 2]>::deserialize(d)?;
+        Ok(pair.map(|v| v.unwrap_or(f64::NAN)))
+    }
 }
 
 /// The unit of a [`Metrics`] field, as its doc comment gives it.
@@ -285,13 +412,28 @@ mod tests {
 
     #[test]
     fn every_metric_has_a_column_with_a_unit() {
-        let columns = Metrics::new(0.001).columns();
-        for (name, unit, _) in &columns {
-            assert!(!unit.is_empty(), "metric `{name}` has no unit");
+        let columns = Metrics::headers();
+        for c in &columns {
+            assert!(!c.unit.is_empty(), "metric `{}` has no unit", c.name);
         }
-        let names: Vec<&str> = columns.iter().map(|c| c.0.as_str()).collect();
+        let names: Vec<&str> = columns.iter().map(|c| c.name.as_str()).collect();
         assert_eq!(names[0], "rmse_position");
         assert!(names.contains(&"slip_time_right") && names.contains(&"max_torque_left"));
         assert_eq!(*names.last().unwrap(), "duration");
+    }
+
+    #[test]
+    fn metrics_read_back_from_their_json_with_null_as_nan() {
+        let mut m = Metrics::new(0.001);
+        m.rmse_position = 0.1 + 0.2;
+        m.slip_time = [1.5, f64::NAN];
+        let back: Metrics = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
+        assert_eq!(back.rmse_position.to_bits(), m.rmse_position.to_bits());
+        assert!(back.rmse_after_transient.is_nan() && back.slip_time[1].is_nan());
+        assert_eq!(back.columns().len(), m.columns().len());
+        assert_eq!(
+            back.columns().value_of("slip_time").map(f64::is_nan),
+            Some(true)
+        );
     }
 }

@@ -9,8 +9,11 @@
 //! logged evaluations instead of running them, so an interrupted tune resumes where it
 //! stopped and ends as an uninterrupted one would, at any `--jobs`.
 
+mod evaluation;
+mod file;
 pub mod optimize;
 pub mod outputs;
+mod plots;
 pub mod spec;
 
 use std::collections::HashMap;
@@ -26,53 +29,17 @@ use crate::experiment::fingerprint::{
 };
 use crate::robot::RobotModel;
 use crate::runner::{load_robot, score_scene};
-use crate::scene::Scene;
+use crate::scene::{Overrides, Scene};
 use crate::summary::Summary;
-pub use spec::{Aggregate, Case, Method, Objective, Parameter, TuneSpec, metric_of};
+pub use evaluation::{CaseResult, CaseRun, Evaluation, Evaluator, Feasibility};
+use evaluation::{Committed, bits};
+pub use spec::{Aggregate, Case, Method, Objective, Parameter, TuneSpec};
 
-/// How a case's run came out, in the units the objectives need.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CaseResult {
-    /// `completed`, `tipped_over`, ...
-    pub status: String,
-    /// Each objective's metric in this case.
-    pub metrics: Vec<f64>,
-    /// The longer of the two wheels' slip times (s).
-    pub slip_time: f64,
-}
-
-/// One evaluated candidate.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Evaluation {
-    /// Its place in the log (0: the default parameters).
-    pub index: usize,
-    /// The optimizer's generation (0: the defaults; 1: the first population).
-    pub generation: usize,
-    /// The parameters' values, in the spec's order.
-    pub values: Vec<f64>,
-    /// Each objective over the cases (NaN if a run did not complete).
-    pub objectives: Vec<f64>,
-    /// Σ weight · objective / scale (the file's, or the objective with the defaults): what CMA-ES minimises and what
-    /// picks the result from a Pareto front.
-    pub score: f64,
-    /// How far from feasible: 1 per case that did not complete, plus the seconds of slip
-    /// beyond the limit; 0 means feasible.
-    pub violation: f64,
-    /// `ok`, or why not.
-    pub status: String,
-}
-
-impl Evaluation {
-    /// No run failed and no constraint is broken.
-    pub fn feasible(&self) -> bool {
-        self.violation == 0.0
-    }
-}
-
-/// A case ready to run: its scene file's text and its robot, read once.
+/// A case ready to run: its scene (with the case's overrides) and its robot, read once; a
+/// candidate is this scene with the parameters' values applied ([`Scene::apply`]).
 struct PreparedCase {
     case: Case,
-    text: String,
+    scene: Scene,
     model: RobotModel,
 }
 
@@ -109,13 +76,11 @@ impl Tune {
             cases
                 .iter()
                 .map(|case| {
-                    let text = crate::input::read_document(&case.scene)?;
-                    let scene =
-                        Scene::from_str_with_overrides(&text, &case.scene, &case.overrides)?;
+                    let scene = Scene::load(&case.scene, &case.overrides)?;
                     let model = load_robot(&scene)?;
                     Ok(PreparedCase {
                         case: case.clone(),
-                        text,
+                        scene,
                         model,
                     })
                 })
@@ -127,21 +92,14 @@ impl Tune {
         // of evaluation 0 and of the validation is one set of gains.
         let mut defaults: Vec<f64> = Vec::new();
         for (n, c) in cases.iter().chain(&holdout).enumerate() {
-            let scene = Scene::from_str_with_overrides(&c.text, &c.case.scene, &c.case.overrides)?;
-            let scene = serde_json::to_value(&scene)?;
             for (i, p) in spec.parameters.iter().enumerate() {
-                let value = p
-                    .key
-                    .split('.')
-                    .try_fold(&scene, |v, k| v.get(k))
-                    .and_then(|v| v.as_f64())
-                    .with_context(|| {
-                        format!(
-                            "parameters.{}: not a numeric key of the scene {}",
-                            p.key,
-                            c.case.scene.display()
-                        )
-                    })?;
+                let value = c.scene.number_at(&p.key).with_context(|| {
+                    format!(
+                        "parameters.{}: not a numeric key of the scene {}",
+                        p.key,
+                        c.case.scene.display()
+                    )
+                })?;
                 if n == 0 {
                     defaults.push(value);
                 } else if value.to_bits() != defaults[i].to_bits() {
@@ -223,15 +181,11 @@ impl Tune {
 
     /// The scene of `case` with the parameters at `values`.
     fn scene_of(&self, case: &PreparedCase, values: &[f64]) -> anyhow::Result<Scene> {
-        let mut overrides = case.case.overrides.clone();
+        let mut overrides = Overrides::default();
         for (p, v) in self.spec.parameters.iter().zip(values) {
-            overrides.push(format!("{}={}", p.key, p.format(*v)));
+            overrides.push(p.key.clone(), p.toml_value(*v));
         }
-        Ok(Scene::from_str_with_overrides(
-            &case.text,
-            &case.case.scene,
-            &overrides,
-        )?)
+        Ok(case.scene.apply(&overrides)?)
     }
 
     /// Runs `case` with `values`.
@@ -243,131 +197,6 @@ impl Tune {
     ) -> anyhow::Result<Summary> {
         let scene = self.scene_of(case, values)?;
         Ok(score_scene(&scene, &case.model, interrupt))
-    }
-
-    /// What the objectives need of a case's summary.
-    fn case_result(&self, summary: &Summary) -> CaseResult {
-        let columns = summary.metrics.columns();
-        CaseResult {
-            status: summary.status.name().to_string(),
-            metrics: self
-                .spec
-                .objectives
-                .iter()
-                .map(|o| metric_of(&columns, &o.metric).unwrap_or(f64::NAN))
-                .collect(),
-            slip_time: summary.metrics.slip_time[0].max(summary.metrics.slip_time[1]),
-        }
-    }
-
-    /// Scores `values` on every case (in parallel); `None` if interrupted.
-    fn evaluate_values(&self, values: &[f64], interrupt: &AtomicBool) -> Option<Evaluated> {
-        if interrupt.load(Ordering::Relaxed) {
-            return None;
-        }
-        let results: Vec<anyhow::Result<CaseResult>> = self
-            .cases
-            .par_iter()
-            .map(|c| Ok(self.case_result(&self.run_case(c, values, interrupt)?)))
-            .collect();
-        let mut cases = Vec::with_capacity(results.len());
-        for r in results {
-            match r {
-                Ok(r) if r.status == "interrupted" => return None,
-                Ok(r) => cases.push(r),
-                Err(e) => cases.push(CaseResult {
-                    status: format!("error: {e:#}").replace(['\n', ','], " "),
-                    metrics: vec![f64::NAN; self.spec.objectives.len()],
-                    slip_time: f64::NAN,
-                }),
-            }
-        }
-        Some(self.combine(&cases))
-    }
-
-    /// The objectives, violation and status of a candidate from its cases.
-    fn combine(&self, cases: &[CaseResult]) -> Evaluated {
-        // A run that ended early has figures of a shorter run (less slip, less torque
-        // variation): not comparable, so its objectives are not defined.
-        let comparable = |c: &CaseResult, i: usize| {
-            if c.status == "completed" {
-                c.metrics[i]
-            } else {
-                f64::NAN
-            }
-        };
-        let objectives: Vec<f64> = self
-            .spec
-            .objectives
-            .iter()
-            .enumerate()
-            .map(|(i, o)| {
-                let values = cases.iter().map(|c| comparable(c, i));
-                match o.over {
-                    Aggregate::Max => values.fold(f64::NEG_INFINITY, |a, v| {
-                        if v.is_nan() || a.is_nan() {
-                            f64::NAN
-                        } else {
-                            a.max(v)
-                        }
-                    }),
-                    Aggregate::Mean => values.sum::<f64>() / cases.len() as f64,
-                }
-            })
-            .collect();
-        let mut violation = 0.0;
-        let mut reasons = Vec::new();
-        for (c, prepared) in cases.iter().zip(&self.cases) {
-            if c.status != "completed" {
-                violation += 1.0;
-                reasons.push(format!("{} in {}", c.status, prepared.case.label));
-            } else if let Some(limit) = self.spec.constraints.max_slip_time
-                && c.slip_time > limit
-            {
-                violation += c.slip_time - limit;
-                reasons.push(format!(
-                    "slips {:.2} s > {limit} s in {}",
-                    c.slip_time, prepared.case.label
-                ));
-            }
-            for (o, v) in self.spec.objectives.iter().zip(&c.metrics) {
-                if c.status == "completed" && !v.is_finite() {
-                    violation += 1.0;
-                    reasons.push(format!(
-                        "{} is not defined in {} (is the run long enough?)",
-                        o.metric, prepared.case.label
-                    ));
-                }
-            }
-        }
-        Evaluated {
-            objectives,
-            violation,
-            status: if reasons.is_empty() {
-                "ok".into()
-            } else {
-                reasons.join("; ")
-            },
-        }
-    }
-
-    /// Each objective's scale in the score: the file's, or its value with the default
-    /// parameters (1 if that is 0 or not finite).
-    fn scales(&self, defaults: &Evaluated) -> Vec<f64> {
-        defaults
-            .objectives
-            .iter()
-            .zip(&self.spec.objectives)
-            .map(|(v, o)| {
-                if let Some(s) = o.scale {
-                    s
-                } else if v.is_finite() && v.abs() > 1e-9 {
-                    v.abs()
-                } else {
-                    1.0
-                }
-            })
-            .collect()
     }
 
     /// Runs the tune on `jobs` threads (0: one per core), resuming from the folder's log
@@ -473,8 +302,7 @@ impl Tune {
                 &self.dir,
             )?);
         }
-        let (plots, warnings) =
-            outputs::write_plots(&self.spec, evaluations, &validation, &self.dir);
+        let (plots, warnings) = plots::write_plots(&self.spec, evaluations, &validation, &self.dir);
         written.extend(plots);
         Ok(TuneResults {
             best,
@@ -538,181 +366,4 @@ pub struct TuneResults {
     pub written: Vec<PathBuf>,
     /// Plots that could not be drawn.
     pub warnings: Vec<String>,
-}
-
-/// A candidate's figures before it has a place in the log.
-#[derive(Debug, Clone)]
-struct Evaluated {
-    objectives: Vec<f64>,
-    violation: f64,
-    status: String,
-}
-
-/// The f64 bits of parameter values: the key of the evaluations known.
-fn bits(values: &[f64]) -> Vec<u64> {
-    values.iter().map(|v| v.to_bits()).collect()
-}
-
-/// What the optimizers call: scores candidates, once each, and logs them a generation at a
-/// time in the order the optimizer gives.
-pub struct Evaluator<'a> {
-    tune: &'a Tune,
-    interrupt: &'a AtomicBool,
-    /// Every evaluation known (logged, or of the generation in progress), by its values.
-    known: Mutex<HashMap<Vec<u64>, Evaluation>>,
-    committed: Mutex<Committed>,
-    done: AtomicUsize,
-    /// Set when the log could not be written.
-    failed: AtomicBool,
-    scales: Mutex<Option<Vec<f64>>>,
-    on_evaluated: &'a (dyn Fn(usize, f64) + Sync),
-}
-
-struct Committed {
-    log: outputs::Log,
-    evaluations: Vec<Evaluation>,
-    /// The indices in `evaluations`.
-    indices: std::collections::HashSet<usize>,
-    best: f64,
-}
-
-impl Evaluation {
-    fn evaluated(&self) -> Evaluated {
-        Evaluated {
-            objectives: self.objectives.clone(),
-            violation: self.violation,
-            status: self.status.clone(),
-        }
-    }
-}
-
-impl Evaluator<'_> {
-    /// The evaluation of `values` (from the log, or run now); `None` once interrupted.
-    pub fn evaluate(&self, values: &[f64]) -> Option<Evaluation> {
-        // Once stopped, nothing more is scored, not even from the log: an optimizer that
-        // goes on after an interruption (moors does) must not commit anything.
-        if self.stopped() {
-            return None;
-        }
-        let key = bits(values);
-        if let Some(e) = self.known.lock().unwrap().get(&key) {
-            return Some(e.clone());
-        }
-        let evaluated = self.tune.evaluate_values(values, self.interrupt)?;
-        let score = self.score(&evaluated.objectives);
-        let e = Evaluation {
-            index: usize::MAX,
-            generation: 0,
-            values: values.to_vec(),
-            objectives: evaluated.objectives,
-            score,
-            violation: evaluated.violation,
-            status: evaluated.status,
-        };
-        self.known.lock().unwrap().insert(key, e.clone());
-        Some(e)
-    }
-
-    /// Scores `values` again (the defaults, once the scales are known).
-    fn rescore(&self, values: &[f64]) {
-        let mut known = self.known.lock().unwrap();
-        if let Some(e) = known.get_mut(&bits(values))
-            && e.index == usize::MAX
-        {
-            e.score = self.score(&e.objectives);
-        }
-    }
-
-    /// Σ weight · objective / scale (infinite while a run failed).
-    fn score(&self, objectives: &[f64]) -> f64 {
-        let scales = self.scales.lock().unwrap();
-        let Some(scales) = scales.as_ref() else {
-            return 1.0;
-        };
-        let s: f64 = self
-            .tune
-            .spec
-            .objectives
-            .iter()
-            .zip(objectives)
-            .zip(scales)
-            .map(|((o, v), s)| o.weight * v / s)
-            .sum();
-        if s.is_finite() { s } else { f64::INFINITY }
-    }
-
-    /// Whether the tune was interrupted.
-    pub fn interrupted(&self) -> bool {
-        self.interrupt.load(Ordering::Relaxed)
-    }
-
-    /// Interrupted, or the log could not be written: no more evaluations or commits.
-    pub fn stopped(&self) -> bool {
-        self.interrupted() || self.failed.load(Ordering::Relaxed)
-    }
-
-    /// The parameters' count.
-    pub fn dimensions(&self) -> usize {
-        self.tune.spec.parameters.len()
-    }
-
-    /// The values at positions `u` of the search box.
-    pub fn values_at(&self, u: &[f64]) -> Vec<f64> {
-        self.tune
-            .spec
-            .parameters
-            .iter()
-            .zip(u)
-            .map(|(p, u)| p.value_at(*u))
-            .collect()
-    }
-
-    /// Logs the evaluations of `batch` not logged yet, in its order, as of `generation`;
-    /// then each is counted as done.
-    pub fn commit(&self, batch: &[Vec<f64>], generation: usize) -> anyhow::Result<()> {
-        if self.stopped() {
-            return Ok(());
-        }
-        let result = self.commit_unstopped(batch, generation);
-        if result.is_err() {
-            self.failed.store(true, Ordering::Relaxed);
-        }
-        result
-    }
-
-    fn commit_unstopped(&self, batch: &[Vec<f64>], generation: usize) -> anyhow::Result<()> {
-        let mut committed = self.committed.lock().unwrap();
-        let mut known = self.known.lock().unwrap();
-        for values in batch {
-            // The budget is a hard limit: CMA-ES's last generation may go past it.
-            if committed.evaluations.len() >= self.tune.spec.optimizer.evaluations {
-                break;
-            }
-            let Some(e) = known.get_mut(&bits(values)) else {
-                continue;
-            };
-            if e.index == usize::MAX {
-                e.index = committed.log.next_index();
-                e.generation = generation;
-                committed.log.append(e)?;
-            } else if committed.indices.contains(&e.index) {
-                continue;
-            }
-            committed.indices.insert(e.index);
-            if e.feasible() {
-                committed.best = committed.best.min(e.score);
-            }
-            committed.evaluations.push(e.clone());
-            let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
-            (self.on_evaluated)(n, committed.best);
-        }
-        committed.evaluations.sort_by_key(|e| e.index);
-        committed.log.flush()?;
-        Ok(())
-    }
-
-    /// Evaluations logged so far.
-    pub fn count(&self) -> usize {
-        self.committed.lock().unwrap().evaluations.len()
-    }
 }

@@ -2,12 +2,12 @@
 //! scored on, the parameters and their bounds, the objectives, the constraints, the budget and
 //! the optimizer with its seed.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::spec::flatten;
-use crate::input::check_file_name;
+use crate::metrics::Metrics;
+use crate::param::ParamError;
 
 /// One scene a candidate is scored on: a scene file with overrides.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -68,6 +68,16 @@ impl Parameter {
         u.clamp(0.0, 1.0)
     }
 
+    /// The value as a scene takes it: an integer, or the f64 itself (what [`Parameter::format`]
+    /// reads back as).
+    pub fn toml_value(&self, value: f64) -> toml::Value {
+        if self.integer {
+            toml::Value::Integer(value as i64)
+        } else {
+            toml::Value::Float(value)
+        }
+    }
+
     /// The value as a `--set` value: an integer, or the shortest decimal that reads back as
     /// the same f64.
     pub fn format(&self, value: f64) -> String {
@@ -126,6 +136,36 @@ impl Objective {
         };
         format!("{over}_{}", self.metric)
     }
+
+    /// Checks the metric, the weight and the scale; keys relative to the objective.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let known = Metrics::headers();
+        if known.value_of(&self.metric).is_none() {
+            return Err(ParamError::new(
+                "metric",
+                format!(
+                    "`{}` is not a summary metric; expected one of {} (or a per-wheel pair's name: slip_time, torque_variation, ...)",
+                    self.metric,
+                    known.names()
+                ),
+            ));
+        }
+        if let Some(s) = self.scale
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(ParamError::new(
+                "scale",
+                format!("{s}: expected a scale > 0 in the metric's unit"),
+            ));
+        }
+        if !(self.weight.is_finite() && self.weight >= 0.0) {
+            return Err(ParamError::new(
+                "weight",
+                format!("{}: expected a weight ≥ 0", self.weight),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// When a candidate is infeasible, besides a run that does not complete (tips over,
@@ -136,6 +176,21 @@ pub struct Constraints {
     /// Longest time a wheel may slip (leave the friction cone) in one case (s).
     #[serde(default)]
     pub max_slip_time: Option<f64>,
+}
+
+impl Constraints {
+    /// Checks the limits; keys relative to `[constraints]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if let Some(t) = self.max_slip_time
+            && !(t.is_finite() && t >= 0.0)
+        {
+            return Err(ParamError::new(
+                "max_slip_time",
+                format!("{t}: expected a time ≥ 0 (s)"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Which optimizer.
@@ -180,6 +235,31 @@ fn default_sigma() -> f64 {
     0.25
 }
 
+impl OptimizerSpec {
+    /// Checks the population and the step (the budget depends on the parameters too:
+    /// [`TuneSpec::check_budget`]); keys relative to `[optimizer]`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        if let Some(p) = self.population
+            && !(2..=MAX_EVALUATIONS).contains(&p)
+        {
+            return Err(ParamError::new(
+                "population",
+                format!("{p}: expected at least 2 candidates per generation"),
+            ));
+        }
+        if !(self.sigma.is_finite() && self.sigma > 0.0 && self.sigma <= 1.0) {
+            return Err(ParamError::new(
+                "sigma",
+                format!(
+                    "{}: expected a share of the search box in (0, 1]",
+                    self.sigma
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// A tune file, read and checked.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TuneSpec {
@@ -201,234 +281,6 @@ pub struct TuneSpec {
 
 /// Most evaluations a tune may ask for.
 pub const MAX_EVALUATIONS: usize = 100_000;
-
-impl TuneSpec {
-    /// Reads a tune file, with `overrides` (`--set`) applied to every case after the file's
-    /// `[set]`; errors name the file, the key and what was expected.
-    pub fn load(path: &Path, overrides: &[String]) -> anyhow::Result<TuneSpec> {
-        let text = crate::input::read_document(path)?;
-        let fail =
-            |key: &str, problem: String| anyhow::anyhow!("{}: {key}: {problem}", path.display());
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            anyhow::anyhow!(
-                "{}: {}TOML syntax: {}",
-                path.display(),
-                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
-                e.message()
-            )
-        })?;
-        // The path of a bad value names its key (`optimizer.method: unknown variant ...`).
-        let file: TuneFile =
-            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-                let key = e.path().to_string();
-                anyhow::anyhow!("{}: {key}: {}", path.display(), e.inner().message())
-            })?;
-        let dir = path.parent().unwrap_or(Path::new("."));
-        let mut common = Vec::new();
-        let mut set = Vec::new();
-        flatten("", &toml::Value::Table(file.set), &mut set, &|v| {
-            !v.is_table()
-        });
-        common.extend(set.into_iter().map(|(k, v)| format!("{k}={v}")));
-        common.extend(overrides.iter().cloned());
-        let cases_of = |section: &str, cases: Vec<CaseFile>| -> anyhow::Result<Vec<Case>> {
-            cases
-                .into_iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    let mut own = Vec::new();
-                    flatten("", &toml::Value::Table(c.set), &mut own, &|v| !v.is_table());
-                    // A case's own value would silently win over --set: refuse the conflict.
-                    for (key, value) in &own {
-                        if let Some((given, given_value)) = conflicting_override(overrides, key) {
-                            return Err(fail(
-                                &format!("{section}[{i}].set.{key}"),
-                                format!(
-                                    "{} here and --set {given}={given_value} on the command line: the case's value would win; expected the key in only one of them",
-                                    crate::input::shorten(&value.to_string(), 80)
-                                ),
-                            ));
-                        }
-                    }
-                    let stem = c
-                        .scene
-                        .file_stem()
-                        .map(|s| s.to_string_lossy().into_owned())
-                        .unwrap_or_default();
-                    let label = std::iter::once(stem)
-                        .chain(own.iter().map(|(k, v)| format!("{k}={v}")))
-                        .collect::<Vec<_>>()
-                        .join(" ");
-                    let mut overrides = common.clone();
-                    overrides.extend(own.iter().map(|(k, v)| format!("{k}={v}")));
-                    Ok(Case {
-                        scene: dir.join(&c.scene),
-                        overrides,
-                        label,
-                    })
-                })
-                .collect()
-        };
-        let cases = cases_of("case", file.case)?;
-        let holdout = cases_of("holdout", file.holdout)?;
-        if cases.is_empty() {
-            return Err(fail(
-                "case",
-                "expected at least one [[case]] with a scene".into(),
-            ));
-        }
-        let mut leaves = Vec::new();
-        let is_leaf = |v: &toml::Value| match v {
-            toml::Value::Table(t) => t.contains_key("min") || t.contains_key("max"),
-            _ => true,
-        };
-        flatten(
-            "",
-            &toml::Value::Table(file.parameters),
-            &mut leaves,
-            &is_leaf,
-        );
-        let mut parameters = Vec::new();
-        for (key, value) in leaves {
-            let what = format!("parameters.{key}");
-            let bounds: BoundsFile = value.try_into().map_err(|e: toml::de::Error| {
-                fail(
-                    &what,
-                    format!(
-                        "{}; expected {{ min, max }} (and optionally log = true, integer = true)",
-                        e.message()
-                    ),
-                )
-            })?;
-            if !(bounds.min.is_finite() && bounds.max.is_finite() && bounds.min < bounds.max) {
-                return Err(fail(
-                    &what,
-                    format!(
-                        "min = {}, max = {}: expected finite bounds with min < max",
-                        bounds.min, bounds.max
-                    ),
-                ));
-            }
-            if bounds.log && bounds.min <= 0.0 {
-                return Err(fail(
-                    &what,
-                    format!("min = {}: a log-scaled parameter needs min > 0", bounds.min),
-                ));
-            }
-            parameters.push(Parameter {
-                key,
-                min: bounds.min,
-                max: bounds.max,
-                log: bounds.log,
-                integer: bounds.integer,
-            });
-        }
-        if parameters.is_empty() {
-            return Err(fail(
-                "parameters",
-                "expected at least one tuned key, e.g. controller.k1 = { min = 0.1, max = 10 }"
-                    .into(),
-            ));
-        }
-        if file.objective.is_empty() {
-            return Err(fail(
-                "objective",
-                "expected at least one [[objective]] with a metric".into(),
-            ));
-        }
-        let known = crate::metrics::Metrics::new(0.001).columns();
-        for (i, o) in file.objective.iter().enumerate() {
-            let what = format!("objective[{i}].metric");
-            if metric_of(&known, &o.metric).is_none() {
-                return Err(fail(
-                    &what,
-                    format!(
-                        "`{}` is not a summary metric; expected one of {} (or a per-wheel pair's name: slip_time, torque_variation, ...)",
-                        o.metric,
-                        known
-                            .iter()
-                            .map(|c| c.0.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                ));
-            }
-            if let Some(s) = o.scale
-                && !(s.is_finite() && s > 0.0)
-            {
-                return Err(fail(
-                    &format!("objective[{i}].scale"),
-                    format!("{s}: expected a scale > 0 in the metric's unit"),
-                ));
-            }
-            if !(o.weight.is_finite() && o.weight >= 0.0) {
-                return Err(fail(
-                    &format!("objective[{i}].weight"),
-                    format!("{}: expected a weight ≥ 0", o.weight),
-                ));
-            }
-        }
-        if let Some(t) = file.constraints.max_slip_time
-            && !(t.is_finite() && t >= 0.0)
-        {
-            return Err(fail(
-                "constraints.max_slip_time",
-                format!("{t}: expected a time ≥ 0 (s)"),
-            ));
-        }
-        let o = &file.optimizer;
-        if let Some(p) = o.population
-            && !(2..=MAX_EVALUATIONS).contains(&p)
-        {
-            return Err(fail(
-                "optimizer.population",
-                format!("{p}: expected at least 2 candidates per generation"),
-            ));
-        }
-        if !(o.sigma.is_finite() && o.sigma > 0.0 && o.sigma <= 1.0) {
-            return Err(fail(
-                "optimizer.sigma",
-                format!("{}: expected a share of the search box in (0, 1]", o.sigma),
-            ));
-        }
-        // The tune's folder is `<out>/<name>.tune`: a name that would leave `--out` (`..`,
-        // `/`), hide or be empty is refused.
-        let name = match file.name {
-            Some(name) => {
-                check_file_name(&name, 200).map_err(|m| fail("name", m))?;
-                name
-            }
-            None => {
-                let stem = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                check_file_name(&stem, 200).map_err(|m| {
-                    fail(
-                        "name",
-                        format!("absent, and the file's stem {m}; give a name"),
-                    )
-                })?;
-                stem
-            }
-        };
-        let spec = TuneSpec {
-            name,
-            cases,
-            holdout,
-            parameters,
-            objectives: file.objective,
-            constraints: file.constraints,
-            optimizer: file.optimizer,
-        };
-        spec.check_budget()
-            .map_err(|problem| fail("optimizer.evaluations", problem))?;
-        Ok(spec)
-    }
-}
 
 impl TuneSpec {
     /// Candidates per generation: the file's, or NSGA-II's 12, or CMA-ES's 4 + ⌊3 ln n⌋.
@@ -458,7 +310,7 @@ impl TuneSpec {
     }
 
     /// Checks the budget against the optimizer: the problem, starting with the value.
-    fn check_budget(&self) -> Result<(), String> {
+    pub(super) fn check_budget(&self) -> Result<(), String> {
         let n = self.optimizer.evaluations;
         if !(self.min_evaluations()..=MAX_EVALUATIONS).contains(&n) {
             return Err(format!(
@@ -488,182 +340,9 @@ impl TuneSpec {
     }
 }
 
-/// The `--set` override (key, value) that sets `key`, a table above it or a key below it, if
-/// any.
-fn conflicting_override<'a>(overrides: &'a [String], key: &str) -> Option<(&'a str, &'a str)> {
-    overrides.iter().rev().find_map(|o| {
-        let (given, value) = o.split_once('=')?;
-        let given = given.trim();
-        let within = |outer: &str, inner: &str| {
-            inner == outer
-                || inner
-                    .strip_prefix(outer)
-                    .is_some_and(|rest| rest.starts_with('.'))
-        };
-        (within(given, key) || within(key, given)).then_some((given, value.trim()))
-    })
-}
-
-/// The value of `metric` among a summary's metric columns: the column of that name, or the
-/// sum of the pair `metric_right` + `metric_left`.
-pub fn metric_of(columns: &[(String, &'static str, f64)], metric: &str) -> Option<f64> {
-    if let Some(c) = columns.iter().find(|c| c.0 == metric) {
-        return Some(c.2);
-    }
-    let side = |s: &str| {
-        columns
-            .iter()
-            .find(|c| c.0 == format!("{metric}_{s}"))
-            .map(|c| c.2)
-    };
-    Some(side("right")? + side("left")?)
-}
-
-/// The unit of `metric` among the columns.
-pub fn unit_of(columns: &[(String, &'static str, f64)], metric: &str) -> &'static str {
-    columns
-        .iter()
-        .find(|c| c.0 == metric || c.0 == format!("{metric}_right"))
-        .map_or("", |c| c.1)
-}
-
-/// A tune file as written.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TuneFile {
-    #[serde(default)]
-    name: Option<String>,
-    /// Overrides of every case.
-    #[serde(default)]
-    set: toml::Table,
-    #[serde(default)]
-    case: Vec<CaseFile>,
-    #[serde(default)]
-    holdout: Vec<CaseFile>,
-    #[serde(default)]
-    parameters: toml::Table,
-    #[serde(default)]
-    objective: Vec<Objective>,
-    #[serde(default)]
-    constraints: Constraints,
-    optimizer: OptimizerSpec,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CaseFile {
-    /// Scene file, relative to the tune file.
-    scene: PathBuf,
-    #[serde(default)]
-    set: toml::Table,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct BoundsFile {
-    min: f64,
-    max: f64,
-    #[serde(default)]
-    log: bool,
-    #[serde(default)]
-    integer: bool,
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn load(text: &str) -> anyhow::Result<TuneSpec> {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("t.toml");
-        std::fs::write(&path, text).unwrap();
-        TuneSpec::load(&path, &[])
-    }
-
-    const GOOD: &str = r#"
-[[case]]
-scene = "../circle.toml"
-set = { ground.mu = 0.2 }
-[parameters]
-controller.k1 = { min = 0.1, max = 10, log = true }
-[[objective]]
-metric = "slip_time"
-[optimizer]
-method = "cmaes"
-evaluations = 10
-"#;
-
-    #[test]
-    fn a_tune_file_reads_its_cases_parameters_and_objectives() {
-        let spec = load(GOOD).unwrap();
-        assert_eq!(spec.cases[0].label, "circle ground.mu=0.2");
-        assert_eq!(spec.parameters[0].key, "controller.k1");
-        assert!(spec.parameters[0].log);
-        assert_eq!(spec.objectives[0].name(), "max_slip_time");
-    }
-
-    #[test]
-    fn bad_tune_files_name_the_key_and_what_was_expected() {
-        for (change, expected) in [
-            (
-                ("min = 0.1", "min = 20"),
-                "parameters.controller.k1: min = 20, max = 10",
-            ),
-            (
-                ("slip_time", "slip_tim"),
-                "objective[0].metric: `slip_tim` is not",
-            ),
-            (
-                ("evaluations = 10", "evaluations = 1"),
-                "optimizer.evaluations: 1",
-            ),
-            (
-                ("log = true", "log = true, step = 1"),
-                "parameters.controller.k1",
-            ),
-            (
-                ("min = 0.1", "min = 0.0"),
-                "a log-scaled parameter needs min > 0",
-            ),
-            (
-                ("\"cmaes\"", "\"pso\""),
-                "optimizer.method: unknown variant `pso`",
-            ),
-            (
-                ("evaluations = 10", "evaluations = \"ten\""),
-                "optimizer.evaluations: invalid type",
-            ),
-        ] {
-            let err = load(&GOOD.replace(change.0, change.1))
-                .unwrap_err()
-                .to_string();
-            assert!(err.contains(expected), "{change:?}: {err}");
-        }
-    }
-
-    #[test]
-    fn a_set_that_a_case_sets_too_is_refused_naming_the_key_and_both_values() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("t.toml");
-        std::fs::write(&path, GOOD).unwrap();
-        for given in ["ground.mu=0.5", "ground={mu=0.5}"] {
-            let err = TuneSpec::load(&path, &[given.to_string()])
-                .unwrap_err()
-                .to_string();
-            assert!(
-                err.contains("case[0].set.ground.mu: 0.2 here and --set")
-                    && err.contains(given)
-                    && err.contains("the case's value would win"),
-                "{given}: {err}"
-            );
-        }
-        let spec = TuneSpec::load(&path, &["ground.half_size=30".to_string()]).unwrap();
-        assert!(
-            spec.cases[0]
-                .overrides
-                .contains(&"ground.half_size=30".to_string())
-        );
-    }
 
     #[test]
     fn parameter_positions_map_onto_the_bounds_and_back() {
