@@ -96,7 +96,7 @@ fn read_plan(dir: &Path) -> anyhow::Result<SweepPlan> {
             ));
         }
     }
-    super::spec::check_plots(&plan.plots).map_err(|(key, m)| bad(key, m))?;
+    super::spec::check_plots(&plan.plots).map_err(|e| bad(e.key, e.message))?;
     super::check_metrics(&plan.table).map_err(|e| bad("table".into(), format!("{e:#}")))?;
     Ok(plan)
 }

@@ -10,6 +10,7 @@
 //! on. A sweep shards: `--shard I/N` runs every N-th run, and [`merge`] joins the shards'
 //! folders into the table an unsharded sweep gives, if they are of one plan.
 
+mod file;
 pub mod fingerprint;
 mod merge;
 mod names;
@@ -205,7 +206,7 @@ impl Sweep {
             );
         }
         check_metrics(&spec.table)?;
-        spec::check_plots(&spec.plots).map_err(|(key, m)| anyhow::anyhow!("{key}: {m}"))?;
+        spec::check_plots(&spec.plots).map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
         let mut keys: Vec<String> = Vec::new();
         for a in &spec.axes {
             for k in &a.keys {

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::variation::range;
 pub use super::variation::{Variation, VariationError};
 use crate::input::check_file_name;
+use crate::param::ParamError;
 use crate::plot::PlotSpec;
 
 /// One axis of the grid: a key, or several keys zipped (their values taken together).
@@ -142,161 +142,14 @@ impl ExperimentSpec {
             .and_then(|t| t.parse::<toml::Table>().ok())
             .is_some_and(|t| t.contains_key("scenes") || t.contains_key("vary"))
     }
-
-    /// Reads an experiment file; errors name the file, the key and what was expected.
-    pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let text = crate::input::read_document(path)?;
-        let fail =
-            |key: &str, problem: String| anyhow::anyhow!("{}: {key}: {problem}", path.display());
-        let file: ExperimentFile = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.message()))?;
-        if file.scenes.is_empty() {
-            return Err(fail("scenes", "expected at least one scene file".into()));
-        }
-        let dir = path.parent().unwrap_or(Path::new("."));
-        let scenes = file.scenes.iter().map(|s| dir.join(s)).collect();
-        let mut overrides = Vec::new();
-        let mut set = Vec::new();
-        flatten("", &toml::Value::Table(file.set), &mut set, &|v| {
-            !v.is_table()
-        });
-        for (key, value) in set {
-            overrides.push(format!("{key}={value}"));
-        }
-        let mut varied = Vec::new();
-        let is_leaf = |v: &toml::Value| match v {
-            toml::Value::Table(t) => t.contains_key("from"),
-            _ => true,
-        };
-        flatten("", &toml::Value::Table(file.vary), &mut varied, &is_leaf);
-        let mut variations = Vec::new();
-        for (key, value) in varied {
-            let what = format!("vary.{key}");
-            let values = match &value {
-                toml::Value::Array(a) if !a.is_empty() => a.iter().map(|v| v.to_string()).collect(),
-                toml::Value::Table(t) => {
-                    let range_spec: RangeSpec =
-                        t.clone().try_into().map_err(|e: toml::de::Error| {
-                            fail(
-                                &what,
-                                format!("{}; expected {{ from, to, step }}", e.message()),
-                            )
-                        })?;
-                    let RangeSpec { from, to, step } = range_spec;
-                    range(from, to, step).map_err(|p| {
-                        fail(
-                            &what,
-                            format!("{p} (from = {from}, to = {to}, step = {step})"),
-                        )
-                    })?
-                }
-                other => {
-                    return Err(fail(
-                        &what,
-                        format!("is {other}, expected a list of values or {{ from, to, step }}"),
-                    ));
-                }
-            };
-            variations.push(Variation { key, values });
-        }
-        // Zipped keys become one axis, at the place of the first.
-        let mut axes: Vec<Axis> = Vec::new();
-        let mut zipped_into: Vec<Option<usize>> = vec![None; variations.len()];
-        for (g, group) in file.zip.iter().enumerate() {
-            let what = format!("zip[{g}]");
-            if group.len() < 2 {
-                return Err(fail(&what, "expected two or more varied keys".into()));
-            }
-            let members: Vec<usize> = group
-                .iter()
-                .map(|k| {
-                    variations
-                        .iter()
-                        .position(|v| &v.key == k)
-                        .ok_or_else(|| fail(&what, format!("`{k}` is not a key of [vary]")))
-                })
-                .collect::<anyhow::Result<_>>()?;
-            let n = variations[members[0]].values.len();
-            if let Some(&m) = members.iter().find(|&&m| variations[m].values.len() != n) {
-                return Err(fail(
-                    &what,
-                    format!(
-                        "`{}` has {} values and `{}` {}: zipped keys need as many values",
-                        variations[members[0]].key,
-                        n,
-                        variations[m].key,
-                        variations[m].values.len()
-                    ),
-                ));
-            }
-            for &m in &members {
-                if zipped_into[m].is_some() {
-                    return Err(fail(
-                        &what,
-                        format!("`{}` is zipped twice", variations[m].key),
-                    ));
-                }
-                zipped_into[m] = Some(g);
-            }
-        }
-        let mut placed_groups = vec![None; file.zip.len()];
-        for (i, v) in variations.iter().enumerate() {
-            match zipped_into[i] {
-                None => axes.push(v.clone().into()),
-                Some(g) => match placed_groups[g] {
-                    None => {
-                        placed_groups[g] = Some(axes.len());
-                        axes.push(v.clone().into());
-                    }
-                    Some(a) => {
-                        let axis: &mut Axis = &mut axes[a];
-                        axis.keys.push(v.key.clone());
-                        for (point, value) in axis.points.iter_mut().zip(&v.values) {
-                            point.push(value.clone());
-                        }
-                    }
-                },
-            }
-        }
-        // The sweep's folder is `<out>/<name>.sweep`, each plot `<file>.png` in it: names
-        // that would leave the folder (`..`, `/`), hide (a leading `.`) or be empty are refused.
-        let name = match file.name {
-            Some(name) => {
-                check_file_name(&name, NAME_LIMIT).map_err(|m| fail("name", m))?;
-                name
-            }
-            None => {
-                let stem = path
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                check_file_name(&stem, NAME_LIMIT).map_err(|m| {
-                    fail(
-                        "name",
-                        format!("absent, and the file's stem {m}; give a name"),
-                    )
-                })?;
-                stem
-            }
-        };
-        check_plots(&file.plot).map_err(|(key, m)| fail(&key, m))?;
-        Ok(ExperimentSpec {
-            name: Some(name),
-            scenes,
-            overrides,
-            axes,
-            plots: file.plot,
-            table: file.table.map(|t| t.columns).unwrap_or_default(),
-        })
-    }
 }
 
 /// Longest sweep or plot name (the sweep's folder adds `.sweep`).
-const NAME_LIMIT: usize = 200;
+pub(super) const NAME_LIMIT: usize = 200;
 
 /// Checks that every plot's file name stays in the sweep's folder and that no two plots
 /// write the same file: the key at fault (`plot[1].file`) and the problem.
-pub(crate) fn check_plots(plots: &[PlotRequest]) -> Result<(), (String, String)> {
+pub(crate) fn check_plots(plots: &[PlotRequest]) -> Result<(), ParamError> {
     for (i, p) in plots.iter().enumerate() {
         let key = if p.file.is_some() {
             format!("plot[{i}].file")
@@ -310,161 +163,14 @@ pub(crate) fn check_plots(plots: &[PlotRequest]) -> Result<(), (String, String)>
             } else {
                 format!("its file name from x and y {m}; give a file")
             };
-            (key.clone(), m)
+            ParamError::new(&key, m)
         })?;
         if let Some(j) = plots[..i].iter().position(|q| q.file_stem() == stem) {
-            return Err((
+            return Err(ParamError::new(
                 key,
                 format!("writes {stem}.png and .svg, as plot[{j}] does: expected distinct files"),
             ));
         }
     }
     Ok(())
-}
-
-/// An experiment file as written.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ExperimentFile {
-    #[serde(default)]
-    name: Option<String>,
-    /// Scene files, relative to the experiment file.
-    #[serde(default)]
-    scenes: Vec<PathBuf>,
-    /// Fixed overrides (dotted keys or nested tables).
-    #[serde(default)]
-    set: toml::Table,
-    /// Varied keys: a list of values or `{ from, to, step }`.
-    #[serde(default)]
-    vary: toml::Table,
-    /// Groups of varied keys taken together.
-    #[serde(default)]
-    zip: Vec<Vec<String>>,
-    #[serde(default)]
-    plot: Vec<PlotRequest>,
-    #[serde(default)]
-    table: Option<TableRequest>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TableRequest {
-    columns: Vec<String>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RangeSpec {
-    from: f64,
-    to: f64,
-    step: f64,
-}
-
-/// The leaves of a TOML tree as dotted keys, in file order.
-pub(crate) fn flatten(
-    prefix: &str,
-    value: &toml::Value,
-    out: &mut Vec<(String, toml::Value)>,
-    is_leaf: &dyn Fn(&toml::Value) -> bool,
-) {
-    match value {
-        toml::Value::Table(t) if prefix.is_empty() || !is_leaf(value) => {
-            for (k, v) in t {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten(&key, v, out, is_leaf);
-            }
-        }
-        v => out.push((prefix.to_string(), v.clone())),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn experiment_files_give_axes_in_file_order_with_zips_and_named_errors() {
-        let dir = tempfile::tempdir().unwrap();
-        let file = dir.path().join("e.toml");
-        std::fs::write(
-            &file,
-            r#"
-scenes = ["a.toml"]
-zip = [["limiter.mu", "ground.mu"]]
-[set]
-duration = 5.0
-controller.k_a = 2.0
-[vary]
-ground.mu = { from = 0.1, to = 0.3, step = 0.1 }
-limiter.mode = ["off", "traction"]
-limiter.mu = [0.1, 0.2, 0.3]
-[[plot]]
-x = "ground.mu"
-y = "rmse_position"
-series = "limiter.mode"
-only = { "limiter.mode" = "off", "ground.mu" = 0.1 }
-"#,
-        )
-        .unwrap();
-        let spec = ExperimentSpec::load(&file).unwrap();
-        assert_eq!(spec.name.as_deref(), Some("e"));
-        assert_eq!(spec.scenes, [dir.path().join("a.toml")]);
-        assert_eq!(spec.overrides, ["duration=5.0", "controller.k_a=2.0"]);
-        assert_eq!(spec.axes.len(), 2);
-        assert_eq!(spec.axes[0].keys, ["ground.mu", "limiter.mu"]);
-        assert_eq!(spec.axes[0].points[2], ["0.3", "0.3"]);
-        assert_eq!(spec.axes[1].keys, ["limiter.mode"]);
-        assert_eq!(spec.axes[1].points, [["\"off\""], ["\"traction\""]]);
-        assert_eq!(spec.plots[0].file_stem(), "rmse_position_vs_ground_mu");
-        assert_eq!(
-            spec.plots[0].spec().only,
-            [
-                ("ground.mu".to_string(), "0.1".to_string()),
-                ("limiter.mode".to_string(), "off".to_string())
-            ]
-        );
-        assert!(ExperimentSpec::is_experiment_file(&file));
-
-        for (text, must) in [
-            ("scenes = []", "scenes: expected at least one"),
-            (
-                "scenes = [\"a.toml\"]\n[vary]\nground.mu = 0.5",
-                "vary.ground.mu: is 0.5, expected a list",
-            ),
-            (
-                "scenes = [\"a.toml\"]\n[vary]\nground.mu = { from = 1, to = 0, step = 0.1 }",
-                "vary.ground.mu: expected START ≤ STOP",
-            ),
-            (
-                "scenes = [\"a.toml\"]\nzip = [[\"a\", \"b\"]]\n[vary]\na = [1]\nb = [1, 2]",
-                "zip[0]: `a` has 1 values and `b` 2",
-            ),
-            ("scenes = [\"a.toml\"]\nplots = 1", "unknown field `plots`"),
-            (
-                "name = \"../out\"\nscenes = [\"a.toml\"]",
-                "name: got \"../out\"",
-            ),
-            (
-                "name = \"/abs\"\nscenes = [\"a.toml\"]",
-                "name: got \"/abs\"",
-            ),
-            ("name = \"\"\nscenes = [\"a.toml\"]", "name: got \"\""),
-            (
-                "scenes = [\"a.toml\"]\n[[plot]]\nx = \"a\"\ny = \"b\"\nfile = \"../p\"",
-                "plot[0].file: got \"../p\"",
-            ),
-            (
-                "scenes = [\"a.toml\"]\n[[plot]]\nx = \"a\"\ny = \"b\"\n[[plot]]\nx = \"a\"\ny = \"b\"",
-                "plot[1]: writes b_vs_a.png and .svg, as plot[0] does",
-            ),
-        ] {
-            std::fs::write(&file, text).unwrap();
-            let error = ExperimentSpec::load(&file).unwrap_err().to_string();
-            assert!(error.contains("e.toml") && error.contains(must), "{error}");
-        }
-    }
 }
