@@ -24,6 +24,7 @@ pub mod load;
 pub mod measurement;
 pub mod normal_force;
 pub mod output;
+mod overrides;
 pub mod param;
 pub mod slip;
 

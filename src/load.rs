@@ -263,7 +263,7 @@ pub fn line_of_key(text: &str, key: &str) -> Option<usize> {
                 v
             }
             Step::Index(i) => {
-                let Some(v) = array.and_then(|a: &toml::de::DeArray| a.iter().nth(i)) else {
+                let Some(v) = array.and_then(|a: &toml::de::DeArray| a.get(i)) else {
                     break;
                 };
                 found = Some(v.span().start);

@@ -14,12 +14,12 @@ mod file;
 pub mod fingerprint;
 mod merge;
 mod names;
+mod plan;
 mod record;
 pub(crate) mod spec;
 mod table;
 mod variation;
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -30,12 +30,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::output::write_atomically;
 use crate::robot::RobotModel;
-use crate::runner::{RunOptions, load_robot};
+use crate::runner::RunOptions;
 use crate::sample::Status;
 use crate::scene::Scene;
-use fingerprint::{describe_differences, run_fingerprint, scene_without_paths};
+use fingerprint::describe_differences;
 pub use merge::merge;
-use names::{check_distinct_names, name_part, unquoted};
 use record::{kept_result, run_one};
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
 pub use table::{
@@ -183,159 +182,6 @@ impl Outcome {
 }
 
 impl Sweep {
-    /// Every combination of the spec's axes for each of its scenes, each a validated scene
-    /// named after its values, with outputs under `out`. Refused before any run: too many
-    /// runs, a key varied twice, a value given twice, two runs that would have one file name,
-    /// an unknown `table` metric, and robots none of which loads.
-    pub fn plan(spec: &ExperimentSpec, out: &Path) -> anyhow::Result<Sweep> {
-        // Count before building: three keys of 1001 values would not fit in memory.
-        let count = spec
-            .axes
-            .iter()
-            .try_fold(spec.scenes.len(), |n, a| n.checked_mul(a.points.len()));
-        if count.is_none_or(|n| n > MAX_RUNS) {
-            anyhow::bail!(
-                "{} runs in this sweep ({} scene(s), {}), expected at most {MAX_RUNS}",
-                count.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string()),
-                spec.scenes.len(),
-                spec.axes
-                    .iter()
-                    .map(|a| format!("{} × {}", a.points.len(), a.keys.join("+")))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
-        check_metrics(&spec.table)?;
-        spec::check_plots(&spec.plots).map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
-        let mut keys: Vec<String> = Vec::new();
-        for a in &spec.axes {
-            for k in &a.keys {
-                if keys.contains(k) {
-                    anyhow::bail!("--vary {k}: the key is varied twice");
-                }
-                keys.push(k.clone());
-            }
-            let mut seen = std::collections::HashSet::new();
-            if let Some(dup) = a.points.iter().find(|p| !seen.insert(p.join(","))) {
-                anyhow::bail!(
-                    "--vary {}: the value {} is given twice",
-                    a.keys.join("+"),
-                    dup.join(", ")
-                );
-            }
-        }
-        let mut combos: Vec<Vec<(String, String)>> = vec![Vec::new()];
-        for a in &spec.axes {
-            combos = combos
-                .into_iter()
-                .flat_map(|c| {
-                    a.points.iter().map(move |point| {
-                        let mut c = c.clone();
-                        c.extend(a.keys.iter().cloned().zip(point.iter().cloned()));
-                        c
-                    })
-                })
-                .collect();
-        }
-        let bases = spec
-            .scenes
-            .iter()
-            .map(|file| Ok((file, Scene::load(file, &spec.overrides)?)))
-            .collect::<anyhow::Result<Vec<_>>>()?;
-        let several = bases.len() > 1;
-        for (i, (file, base)) in bases.iter().enumerate() {
-            if let Some((other, _)) = bases[..i].iter().find(|(_, b)| b.name == base.name) {
-                anyhow::bail!(
-                    "scenes {} and {} are both named `{}`: expected distinct names",
-                    other.display(),
-                    file.display(),
-                    base.name
-                );
-            }
-        }
-        let name = spec.name.clone().unwrap_or_else(|| bases[0].1.name.clone());
-        let mut robots: HashMap<String, SharedRobot> = HashMap::new();
-        let mut runs = Vec::with_capacity(count.unwrap_or(0));
-        for (file, base) in &bases {
-            for assignments in &combos {
-                let mut overrides = spec.overrides.clone();
-                overrides.extend(assignments.iter().map(|(k, v)| format!("{k}={v}")));
-                let suffix: String = assignments
-                    .iter()
-                    .map(|(k, v)| format!("__{}={}", k, name_part(v)))
-                    .collect();
-                overrides.push(format!("name=\"{}{}\"", base.name, suffix));
-                let scene = Scene::load(file, &overrides)?;
-                let robot = robots
-                    .entry(serde_json::to_string(&scene.robot)?)
-                    .or_insert_with(|| {
-                        Arc::new(load_robot(&scene).map_or_else(
-                            |e| Err(format!("{e:#}")),
-                            |model| {
-                                let fingerprint = fingerprint::robot_fingerprint(&model);
-                                Ok((model, fingerprint))
-                            },
-                        ))
-                    })
-                    .clone();
-                let mut assignments = assignments.clone();
-                if several {
-                    assignments.insert(0, ("scene".to_string(), base.name.clone()));
-                }
-                runs.push(SweepRun {
-                    assignments,
-                    scene,
-                    robot,
-                });
-            }
-        }
-        check_distinct_names(&runs)?;
-        // A robot that does not load is a failed run among others; if none does, nothing
-        // can run.
-        if let Some(Err(e)) = runs.first().map(|r| r.robot.as_ref())
-            && runs.iter().all(|r| r.robot.is_err())
-        {
-            anyhow::bail!("{e}");
-        }
-        if several {
-            keys.insert(0, "scene".to_string());
-        }
-        let plan = SweepPlan {
-            name: name.clone(),
-            keys,
-            runs: runs
-                .iter()
-                .map(|r| PlannedRun {
-                    name: r.scene.name.clone(),
-                    values: r
-                        .assignments
-                        .iter()
-                        .map(|(_, v)| unquoted(v).to_string())
-                        .collect(),
-                    fingerprint: run_fingerprint(
-                        &r.scene,
-                        &r.robot
-                            .as_ref()
-                            .as_ref()
-                            .map(|(_, f)| f.clone())
-                            .map_err(Clone::clone),
-                    ),
-                })
-                .collect(),
-            plots: spec.plots.clone(),
-            table: spec.table.clone(),
-            scenes: bases
-                .iter()
-                .map(|(_, b)| Ok(scene_without_paths(&serde_json::to_value(b)?)))
-                .collect::<anyhow::Result<_>>()?,
-        };
-        Ok(Sweep {
-            runs,
-            dir: out.join(format!("{name}.sweep")),
-            plan,
-        })
-    }
-
     /// What changed since the sweep last ran in its folder (its `sweep.json`), as notes for
     /// the user: the keys of the base scenes that differ (old → new) and how many runs' robots
     /// changed. Runs whose inputs changed are run again; this says why.
