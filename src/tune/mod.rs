@@ -58,71 +58,46 @@ pub struct Tune {
     setup: serde_json::Value,
 }
 
-/// How a tune ended.
-#[derive(Debug)]
-pub struct TuneReport {
-    /// Every evaluation, in log order.
-    pub evaluations: Vec<Evaluation>,
-    /// Of them, the ones kept from an earlier, interrupted run.
-    pub kept: usize,
-    /// Whether it was interrupted (the log holds what was done; run it again to resume).
-    pub interrupted: bool,
+/// The parameters' values in the cases' scenes, which every case must share: the "default"
+/// of evaluation 0 and of the validation is one set of gains.
+fn defaults_of(
+    spec: &TuneSpec,
+    cases: &[PreparedCase],
+    holdout: &[PreparedCase],
+) -> anyhow::Result<Vec<f64>> {
+    let mut defaults: Vec<f64> = Vec::new();
+    for (n, c) in cases.iter().chain(holdout).enumerate() {
+        for (i, p) in spec.parameters.iter().enumerate() {
+            let value = c.scene.number_at(&p.key).with_context(|| {
+                format!(
+                    "parameters.{}: not a numeric key of the scene {}",
+                    p.key,
+                    c.case.scene.display()
+                )
+            })?;
+            if n == 0 {
+                defaults.push(value);
+            } else if value.to_bits() != defaults[i].to_bits() {
+                anyhow::bail!(
+                    "parameters.{}: the cases disagree on its default ({} in `{}`, {value} in `{}`): a tuned key needs one default, so set it in [set], not in a case",
+                    p.key,
+                    defaults[i],
+                    cases[0].case.label,
+                    c.case.label
+                );
+            }
+        }
+    }
+    Ok(defaults)
 }
 
 impl Tune {
-    /// Reads the cases of `spec` and the default parameters, with outputs under `out`.
-    pub fn plan(spec: TuneSpec, out: &Path) -> anyhow::Result<Tune> {
-        let prepare = |cases: &[Case]| -> anyhow::Result<Vec<PreparedCase>> {
-            cases
-                .iter()
-                .map(|case| {
-                    let scene = Scene::load(&case.scene, &case.overrides)?;
-                    let model = load_robot(&scene)?;
-                    Ok(PreparedCase {
-                        case: case.clone(),
-                        scene,
-                        model,
-                    })
-                })
-                .collect()
-        };
-        let cases = prepare(&spec.cases)?;
-        let holdout = prepare(&spec.holdout)?;
-        // The defaults are the scenes' values, which every case must share: the "default"
-        // of evaluation 0 and of the validation is one set of gains.
-        let mut defaults: Vec<f64> = Vec::new();
-        for (n, c) in cases.iter().chain(&holdout).enumerate() {
-            for (i, p) in spec.parameters.iter().enumerate() {
-                let value = c.scene.number_at(&p.key).with_context(|| {
-                    format!(
-                        "parameters.{}: not a numeric key of the scene {}",
-                        p.key,
-                        c.case.scene.display()
-                    )
-                })?;
-                if n == 0 {
-                    defaults.push(value);
-                } else if value.to_bits() != defaults[i].to_bits() {
-                    anyhow::bail!(
-                        "parameters.{}: the cases disagree on its default ({} in `{}`, {value} in `{}`): a tuned key needs one default, so set it in [set], not in a case",
-                        p.key,
-                        defaults[i],
-                        cases[0].case.label,
-                        c.case.label
-                    );
-                }
-            }
-        }
-        let tune = Tune {
-            dir: out.join(format!("{}.tune", spec.name)),
-            defaults,
-            cases,
-            holdout,
-            setup: serde_json::Value::Null,
-            spec,
-        };
-        // Every case must take every parameter (a bad key is an error now, not at the first
-        // candidate), at its bounds too.
+    /// What `tune.json` holds, to tell a resumed tune from another setup: the spec (its
+    /// cases' scene files by their canonical paths), every case's resolved scene and every
+    /// robot as loaded. Every case must take every parameter, at its bounds too (a bad key
+    /// is an error now, not at the first candidate).
+    fn setup(&self) -> anyhow::Result<serde_json::Value> {
+        let tune = self;
         let mut scenes = Vec::new();
         for values in [
             tune.defaults.clone(),
@@ -166,12 +141,55 @@ impl Tune {
                 }
             }
         }
-        let setup = serde_json::json!({
+        Ok(serde_json::json!({
             "twmr_sim": env!("CARGO_PKG_VERSION"),
             "spec": spec,
             "scenes": scenes,
             "robots": robots,
-        });
+        }))
+    }
+}
+
+/// How a tune ended.
+#[derive(Debug)]
+pub struct TuneReport {
+    /// Every evaluation, in log order.
+    pub evaluations: Vec<Evaluation>,
+    /// Of them, the ones kept from an earlier, interrupted run.
+    pub kept: usize,
+    /// Whether it was interrupted (the log holds what was done; run it again to resume).
+    pub interrupted: bool,
+}
+
+impl Tune {
+    /// Reads the cases of `spec` and the default parameters, with outputs under `out`.
+    pub fn plan(spec: TuneSpec, out: &Path) -> anyhow::Result<Tune> {
+        let prepare = |cases: &[Case]| -> anyhow::Result<Vec<PreparedCase>> {
+            cases
+                .iter()
+                .map(|case| {
+                    let scene = Scene::load(&case.scene, &case.overrides)?;
+                    let model = load_robot(&scene)?;
+                    Ok(PreparedCase {
+                        case: case.clone(),
+                        scene,
+                        model,
+                    })
+                })
+                .collect()
+        };
+        let cases = prepare(&spec.cases)?;
+        let holdout = prepare(&spec.holdout)?;
+        let defaults = defaults_of(&spec, &cases, &holdout)?;
+        let tune = Tune {
+            dir: out.join(format!("{}.tune", spec.name)),
+            defaults,
+            cases,
+            holdout,
+            setup: serde_json::Value::Null,
+            spec,
+        };
+        let setup = tune.setup()?;
         Ok(Tune { setup, ..tune })
     }
 
