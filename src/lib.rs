@@ -25,6 +25,7 @@ mod artefacts;
 mod initial;
 pub mod measurement;
 mod normal_force;
+mod overrides;
 mod param;
 pub mod sample;
 pub mod setup;
@@ -54,6 +55,7 @@ pub mod tune;
 
 // Reading untrusted files and writing outputs, for the command line and tools.
 pub mod input;
+pub mod load;
 pub mod output;
 
 // The types of a scene's tables and of a sample whose modules are the library's own.

@@ -2,7 +2,7 @@
 //! [`crate::sim::Simulation::step`] yields and the runner hands to every observer (metrics, the
 //! slip comparison, the CSV, the recording), and the [`Status`] a run ends with.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::artefacts::Artefacts;
 use crate::measurement::{BodyPoses, Measurement};
@@ -13,8 +13,9 @@ use crate::trajectory::Reference;
 pub use crate::analytic::AnalyticSample;
 pub use crate::control::Command;
 
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// How a run ended. Written into the summary as `"status": NAME` with the `"reason"` beside
+/// it, and read back from there (a sweep keeping a run, a merge).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "status", content = "reason")]
 pub enum Status {
     /// Ran for the whole duration.
@@ -40,6 +41,19 @@ impl Status {
             Status::Interrupted => "interrupted",
             Status::RecordingFailed(_) => "recording_failed",
         }
+    }
+
+    /// Whether the run went on to its end: neither interrupted nor cut short by its
+    /// recording (it may still have tipped over or diverged, which is its result).
+    pub fn finished(&self) -> bool {
+        !matches!(self, Status::Interrupted | Status::RecordingFailed(_))
+    }
+}
+
+impl std::fmt::Display for Status {
+    /// The short name, as the tables write it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 

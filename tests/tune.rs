@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use twmr_sim::tune::{Evaluation, Tune, TuneSpec};
+use twmr_sim::tune::{Evaluation, Feasibility, Tune, TuneSpec};
 
 /// A tune of the circle on its path, started 1 m outside it, for 6 s, with `set` (more
 /// overrides of the case): `body` gives its parameters, objectives, constraints and optimizer.
@@ -125,7 +125,7 @@ seed = 3
     let infeasible: Vec<&Evaluation> = evaluations.iter().filter(|e| !e.feasible()).collect();
     assert!(!evaluations[0].feasible(), "the default slips too long");
     let best = best.expect("a feasible candidate");
-    assert!(best.feasible() && best.status == "ok");
+    assert!(best.feasible() && best.feasibility == Feasibility::Feasible);
     assert!(
         infeasible
             .iter()
