@@ -318,6 +318,19 @@ pub fn run_scene(
     };
 
     let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
+    commit_outputs(summary, recorded, comparison, &paths, options)
+}
+
+/// Writes a finished run's summary (and comparison) beside what its recorders wrote, and
+/// commits them all at once; a run whose recording failed never replaces an earlier run's
+/// outputs.
+fn commit_outputs(
+    summary: Summary,
+    recorded: Recorded,
+    comparison: Option<SlipComparison>,
+    paths: &OutputPaths,
+    options: &RunOptions,
+) -> anyhow::Result<RunReport> {
     // A run whose recording failed is not a complete run: it never replaces an earlier run's
     // outputs (the summary on disk vouches for them), and writes its CSV and summary only
     // where there were none.

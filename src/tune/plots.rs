@@ -29,7 +29,94 @@ pub fn write_plots(
             }
         }
     };
-    // Best feasible score so far, and each objective's best so far, relative to the defaults.
+    let lines = convergence_lines(spec, evaluations);
+    draw("convergence", &|out| {
+        line_plot(
+            out,
+            &format!(
+                "{}: best feasible so far, relative to the default gains",
+                spec.name
+            ),
+            "evaluation",
+            "best so far / default [1]",
+            (false, true),
+            &lines,
+            &[],
+        )
+    });
+    if spec.objectives.len() >= 2 {
+        let (a, b) = (&spec.objectives[0], &spec.objectives[1]);
+        let label = |o: &super::Objective| format!("{} [{}]", o.name(), units.unit_of(&o.metric));
+        let (all, front, marks) = pareto_series(evaluations, a, b);
+        draw("pareto", &|out| {
+            line_plot(
+                out,
+                &format!("{}: {} against {}", spec.name, b.name(), a.name()),
+                &label(a),
+                &label(b),
+                (true, true),
+                &[all.clone(), front.clone()],
+                &marks,
+            )
+        });
+    }
+    for m in validation_metrics(spec)
+        .iter()
+        .filter(|_| !validation.is_empty())
+    {
+        let (cases, series) = validation_series(validation, m);
+        draw(&format!("validation_{m}"), &|out| {
+            crate::plot::category_plot(
+                out,
+                &format!("{}: {m}, default and tuned gains, per case", spec.name),
+                &cases,
+                &format!("{m} [{}]", units.unit_of(m)),
+                &series,
+            )
+        });
+    }
+    (written, warnings)
+}
+
+/// The feasible candidates and the Pareto front of objectives `a` and `b` (positive points
+/// only: log axes), and the marks of the default and the tuned gains.
+fn pareto_series(
+    evaluations: &[Evaluation],
+    a: &super::Objective,
+    b: &super::Objective,
+) -> (Series, Series, Vec<(String, f64, f64)>) {
+    let defaults = evaluations.first();
+    let all = Series {
+        label: "feasible candidates".into(),
+        points: evaluations
+            .iter()
+            .filter(|e| e.feasible())
+            .map(|e| (e.objectives[0], e.objectives[1]))
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
+            .collect(),
+        dots_only: true,
+    };
+    let mut front: Vec<(f64, f64)> = pareto_front_of_two(evaluations);
+    front.retain(|p| p.0 > 0.0 && p.1 > 0.0);
+    front.sort_by(|p, q| p.0.total_cmp(&q.0));
+    let front = Series {
+        label: format!("Pareto front of {} and {}", a.name(), b.name()),
+        points: front,
+        dots_only: false,
+    };
+    let mut marks = Vec::new();
+    if let Some(d) = defaults {
+        marks.push(("default".to_string(), d.objectives[0], d.objectives[1]));
+    }
+    if let Some(t) = outputs::best(evaluations) {
+        marks.push(("tuned".to_string(), t.objectives[0], t.objectives[1]));
+    }
+    (all, front, marks)
+}
+
+/// The best feasible score so far, and each objective's best so far, against evaluations,
+/// relative to the defaults (the first evaluation); positive points only (a log axis).
+fn convergence_lines(spec: &TuneSpec, evaluations: &[Evaluation]) -> Vec<Series> {
     let defaults = evaluations.first();
     let mut lines = vec![Series {
         label: "weighted score".into(),
@@ -65,100 +152,38 @@ pub fn write_plots(
         l.points.retain(|p| p.1 > 0.0);
     }
     lines.retain(|l| !l.points.is_empty());
-    draw("convergence", &|out| {
-        line_plot(
-            out,
-            &format!(
-                "{}: best feasible so far, relative to the default gains",
-                spec.name
-            ),
-            "evaluation",
-            "best so far / default [1]",
-            (false, true),
-            &lines,
-            &[],
-        )
-    });
-    if spec.objectives.len() >= 2 {
-        let (a, b) = (&spec.objectives[0], &spec.objectives[1]);
-        let label = |o: &super::Objective| format!("{} [{}]", o.name(), units.unit_of(&o.metric));
-        let all = Series {
-            label: "feasible candidates".into(),
-            points: evaluations
-                .iter()
-                .filter(|e| e.feasible())
-                .map(|e| (e.objectives[0], e.objectives[1]))
-                .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
-                .collect(),
-            dots_only: true,
-        };
-        let mut front: Vec<(f64, f64)> = pareto_front_of_two(evaluations);
-        front.retain(|p| p.0 > 0.0 && p.1 > 0.0);
-        front.sort_by(|p, q| p.0.total_cmp(&q.0));
-        let front = Series {
-            label: format!("Pareto front of {} and {}", a.name(), b.name()),
-            points: front,
-            dots_only: false,
-        };
-        let mut marks = Vec::new();
-        if let Some(d) = defaults {
-            marks.push(("default".to_string(), d.objectives[0], d.objectives[1]));
-        }
-        if let Some(t) = outputs::best(evaluations) {
-            marks.push(("tuned".to_string(), t.objectives[0], t.objectives[1]));
-        }
-        draw("pareto", &|out| {
-            line_plot(
-                out,
-                &format!("{}: {} against {}", spec.name, b.name(), a.name()),
-                &label(a),
-                &label(b),
-                (true, true),
-                &[all.clone(), front.clone()],
-                &marks,
-            )
-        });
-    }
-    for m in validation_metrics(spec)
-        .iter()
-        .filter(|_| !validation.is_empty())
-    {
-        let series = |tuned: bool| Series {
-            label: if tuned { "tuned" } else { "default" }.into(),
-            points: validation
-                .iter()
-                .enumerate()
-                .map(|(i, r)| {
-                    let s = if tuned { &r.tuned } else { &r.default };
-                    ((i + 1) as f64, metric(s, m))
-                })
-                .filter(|p| p.1.is_finite())
-                .collect(),
-            dots_only: true,
-        };
-        let cases: Vec<String> = validation
+    lines
+}
+
+/// The validation's metric `m` per case (numbered from 1), default and tuned, and the cases'
+/// labels.
+fn validation_series(validation: &[ValidationRow], m: &str) -> (Vec<String>, [Series; 2]) {
+    let series = |tuned: bool| Series {
+        label: if tuned { "tuned" } else { "default" }.into(),
+        points: validation
             .iter()
             .enumerate()
             .map(|(i, r)| {
-                format!(
-                    "{} {}{}",
-                    i + 1,
-                    r.case,
-                    if r.held_out { " (held out)" } else { "" }
-                )
+                let s = if tuned { &r.tuned } else { &r.default };
+                ((i + 1) as f64, metric(s, m))
             })
-            .collect();
-        draw(&format!("validation_{m}"), &|out| {
-            crate::plot::category_plot(
-                out,
-                &format!("{}: {m}, default and tuned gains, per case", spec.name),
-                &cases,
-                &format!("{m} [{}]", units.unit_of(m)),
-                &[series(false), series(true)],
+            .filter(|p| p.1.is_finite())
+            .collect(),
+        dots_only: true,
+    };
+    let cases: Vec<String> = validation
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            format!(
+                "{} {}{}",
+                i + 1,
+                r.case,
+                if r.held_out { " (held out)" } else { "" }
             )
-        });
-    }
-    (written, warnings)
+        })
+        .collect();
+    (cases, [series(false), series(true)])
 }
 
 /// The Pareto front of the first two objectives alone.
