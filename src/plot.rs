@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use anyhow::Context;
+use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 
 mod range;
@@ -129,204 +130,231 @@ fn register_font() {
     });
 }
 
-/// Draws `series` (one line each, with markers) and labelled `points` to `out`, a file of an
-/// output folder, written atomically: SVG, or PNG if `out` ends in `.png` (see
-/// [`PlotFormat::of`]). Series points that cannot be drawn (non-finite, beyond ±[`LARGEST`],
-/// not positive on a logarithmic axis) are left out; such a labelled point is an error naming
-/// it.
-pub fn line_plot(
-    out: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    log: (bool, bool),
-    series: &[Series],
-    points: &[(String, f64, f64)],
-) -> anyhow::Result<()> {
-    let format = PlotFormat::of(out)?;
-    let bytes = render_line_plot(out, format, title, x_label, y_label, log, series, points)?;
-    crate::output::write_atomically(out, bytes)?;
-    Ok(())
+/// A plot of lines and labelled points: `series` (one line each, with markers, or dots only)
+/// and `points` (a black triangle and its label each), on linear or logarithmic axes.
+#[derive(Debug, Clone, Copy)]
+pub struct LinePlot<'a> {
+    /// The caption.
+    pub title: &'a str,
+    /// The x axis' description.
+    pub x_label: &'a str,
+    /// The y axis' description.
+    pub y_label: &'a str,
+    /// Logarithmic (x, y) axes.
+    pub log: (bool, bool),
+    /// The lines.
+    pub series: &'a [Series],
+    /// Labelled points (label, x, y), e.g. other engines' figures.
+    pub points: &'a [(String, f64, f64)],
 }
 
-/// The bytes of [`line_plot`]'s plot in `format`; `out` names it in errors.
-#[allow(clippy::too_many_arguments)]
-fn render_line_plot(
-    out: &Path,
-    format: PlotFormat,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    log: (bool, bool),
-    series: &[Series],
-    points: &[(String, f64, f64)],
-) -> anyhow::Result<Vec<u8>> {
-    for (label, x, y) in points {
-        for (axis, v, on_log) in [("x", *x, log.0), ("y", *y, log.1)] {
-            if let Some(why) = why_not_plottable(v, on_log) {
-                anyhow::bail!(
-                    "{}: point `{}`: {axis}: {why}",
-                    out.display(),
-                    crate::input::shorten(label, 80)
-                );
+impl LinePlot<'_> {
+    /// Writes the plot to `out`, a file of an output folder, atomically: SVG, or PNG if `out`
+    /// ends in `.png` (see [`PlotFormat::of`]). Series points that cannot be drawn
+    /// (non-finite, beyond ±[`LARGEST`], not positive on a logarithmic axis) are left out;
+    /// such a labelled point is an error naming it.
+    pub fn write(&self, out: &Path) -> anyhow::Result<()> {
+        let bytes = self.render(out, PlotFormat::of(out)?)?;
+        crate::output::write_atomically(out, bytes)?;
+        Ok(())
+    }
+
+    /// The bytes of the plot in `format`; `out` names it in errors.
+    fn render(&self, out: &Path, format: PlotFormat) -> anyhow::Result<Vec<u8>> {
+        let log = self.log;
+        for (label, x, y) in self.points {
+            for (axis, v, on_log) in [("x", *x, log.0), ("y", *y, log.1)] {
+                if let Some(why) = why_not_plottable(v, on_log) {
+                    anyhow::bail!(
+                        "{}: point `{}`: {axis}: {why}",
+                        out.display(),
+                        crate::input::shorten(label, 80)
+                    );
+                }
             }
         }
+        let series: Vec<Series> = (self.series.iter())
+            .map(|s| Series {
+                points: (s.points.iter().copied())
+                    .filter(|p| plottable(p.0, log.0) && plottable(p.1, log.1))
+                    .collect(),
+                ..s.clone()
+            })
+            .collect();
+        let plot = LinePlot {
+            series: &series,
+            ..*self
+        };
+        render_plot!(out, format, (800, 500), |root, scale| plot
+            .draw(root, &Pen { scale, out }))
     }
-    let series: Vec<Series> = series
-        .iter()
-        .map(|s| Series {
-            points: (s.points.iter().copied())
-                .filter(|p| plottable(p.0, log.0) && plottable(p.1, log.1))
-                .collect(),
-            ..s.clone()
-        })
-        .collect();
-    render_plot!(out, format, (800, 500), |root, scale| draw_plot(
-        root, scale, out, title, x_label, y_label, log, &series, points
-    ))
+
+    /// Draws the plot on `root`: the axes' ranges and scales, then [`LinePlot::draw_on`].
+    /// Every point is plottable (checked by [`LinePlot::render`]).
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+        pen: &Pen,
+    ) -> anyhow::Result<()> {
+        let all: Vec<(f64, f64)> = (self.series.iter())
+            .flat_map(|s| s.points.iter().copied())
+            .chain(self.points.iter().map(|p| (p.1, p.2)))
+            .collect();
+        anyhow::ensure!(!all.is_empty(), "nothing to plot for {}", pen.out.display());
+        let (log_x, log_y) = self.log;
+        // The ranges are finite and not empty: every point is plottable.
+        let x = axis_range(
+            bounds(all.iter().map(|p| p.0)),
+            log_x,
+            1.3,
+            0.05,
+            0.0,
+            false,
+        );
+        let y = axis_range(
+            bounds(all.iter().map(|p| p.1)),
+            log_y,
+            1.5,
+            0.08,
+            0.05,
+            true,
+        );
+        let error = pen.error::<DB>();
+        root.fill(&WHITE).map_err(&error)?;
+        let mut builder = ChartBuilder::on(&root);
+        builder
+            .caption(self.title, pen.font(17.0))
+            .margin(pen.px(15.0))
+            .x_label_area_size(pen.px(50.0))
+            .y_label_area_size(pen.px(85.0));
+        // One arm per pair of axis scales: the chart's coordinate type differs in each.
+        match (log_x, log_y) {
+            (true, true) => self.draw_on(
+                builder
+                    .build_cartesian_2d(x.log_scale(), y.log_scale())
+                    .map_err(&error)?,
+                pen,
+            ),
+            (true, false) => self.draw_on(
+                builder
+                    .build_cartesian_2d(x.log_scale(), y)
+                    .map_err(&error)?,
+                pen,
+            ),
+            (false, true) => self.draw_on(
+                builder
+                    .build_cartesian_2d(x, y.log_scale())
+                    .map_err(&error)?,
+                pen,
+            ),
+            (false, false) => self.draw_on(builder.build_cartesian_2d(x, y).map_err(&error)?, pen),
+        }?;
+        root.present().map_err(&error)?;
+        Ok(())
+    }
+
+    /// Draws the grid, the lines, the labelled points and the legend on `chart`.
+    fn draw_on<'a, DB, X, Y>(
+        &self,
+        mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
+        pen: &Pen,
+    ) -> anyhow::Result<()>
+    where
+        DB: DrawingBackend + 'a,
+        X: Ranged<ValueType = f64> + ValueFormatter<f64>,
+        Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+    {
+        let error = pen.error::<DB>();
+        chart
+            .configure_mesh()
+            .x_desc(self.x_label)
+            .y_desc(self.y_label)
+            .axis_desc_style(pen.font(15.0))
+            .label_style(pen.font(12.0))
+            .bold_line_style(BLACK.mix(0.15))
+            .light_line_style(BLACK.mix(0.04))
+            .draw()
+            .map_err(&error)?;
+        let (marker, dot, width, dash) = (pen.px(3.0), pen.px(4.0), pen.px(2.0), pen.px(20.0));
+        let legend_x = pen.px(10.0) as i32;
+        for (k, s) in self.series.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let dots = chart
+                .draw_series((s.points.iter()).map(|p| Circle::new(*p, marker, color.filled())))
+                .map_err(&error)?;
+            if s.dots_only {
+                dots.label(s.label.clone())
+                    .legend(move |(x, y)| Circle::new((x + legend_x, y), dot, color.filled()));
+                continue;
+            }
+            chart
+                .draw_series(LineSeries::new(s.points.clone(), color.stroke_width(width)))
+                .map_err(&error)?
+                .label(s.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(
+                        vec![(x, y), (x + dash as i32, y)],
+                        color.stroke_width(width),
+                    )
+                });
+        }
+        for (label, x, y) in self.points {
+            let at = (*x, *y);
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    at,
+                    pen.px(6.0),
+                    BLACK.filled(),
+                )))
+                .map_err(&error)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label.clone(),
+                    at,
+                    pen.font(14.0),
+                )))
+                .map_err(&error)?;
+        }
+        if self.series.iter().any(|s| !s.label.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .label_font(pen.font(13.0))
+                .legend_area_size(pen.px(30.0))
+                .border_style(BLACK)
+                .draw()
+                .map_err(&error)?;
+        }
+        Ok(())
+    }
 }
 
-/// Draws the plot on `root`, its text and lines scaled by `scale`.
-#[allow(clippy::too_many_arguments)]
-fn draw_plot<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    scale: f64,
-    out: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    (log_x, log_y): (bool, bool),
-    series: &[Series],
-    points: &[(String, f64, f64)],
-) -> anyhow::Result<()> {
-    let all: Vec<(f64, f64)> = series
-        .iter()
-        .flat_map(|s| s.points.iter().copied())
-        .chain(points.iter().map(|p| (p.1, p.2)))
-        .collect();
-    anyhow::ensure!(!all.is_empty(), "nothing to plot for {}", out.display());
-    // Every point is plottable (checked by the caller): the ranges are finite and not empty.
-    let x = axis_range(
-        bounds(all.iter().map(|p| p.0)),
-        log_x,
-        1.3,
-        0.05,
-        0.0,
-        false,
-    );
-    let y = axis_range(
-        bounds(all.iter().map(|p| p.1)),
-        log_y,
-        1.5,
-        0.08,
-        0.05,
-        true,
-    );
-    let ((x0, x1), (y0, y1)) = ((x.start, x.end), (y.start, y.end));
+/// The colours of a plot's series, in order.
+const PALETTE: [&RGBColor; 6] = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
 
-    let px = |v: f64| (v * scale).round() as u32;
-    let font = |size: f64| ("sans-serif", size * scale);
-    let draw = |e: DrawingAreaErrorKind<DB::ErrorType>| {
-        anyhow::anyhow!("cannot draw {}: {e:?}", out.display())
-    };
-    root.fill(&WHITE).map_err(draw)?;
-    let mut builder = ChartBuilder::on(&root);
-    builder
-        .caption(title, font(17.0))
-        .margin(px(15.0))
-        .x_label_area_size(px(50.0))
-        .y_label_area_size(px(85.0));
-    let palette = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
-    macro_rules! finish {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .x_desc(x_label)
-                .y_desc(y_label)
-                .axis_desc_style(font(15.0))
-                .label_style(font(12.0))
-                .bold_line_style(BLACK.mix(0.15))
-                .light_line_style(BLACK.mix(0.04))
-                .draw()
-                .map_err(draw)?;
-            for (k, s) in series.iter().enumerate() {
-                let color = palette[k % palette.len()];
-                let dots = chart
-                    .draw_series(
-                        s.points
-                            .iter()
-                            .map(|p| Circle::new(*p, px(3.0), color.filled())),
-                    )
-                    .map_err(draw)?;
-                if s.dots_only {
-                    dots.label(s.label.clone()).legend(move |(x, y)| {
-                        Circle::new((x + px(10.0) as i32, y), px(4.0), color.filled())
-                    });
-                    continue;
-                }
-                chart
-                    .draw_series(LineSeries::new(
-                        s.points.clone(),
-                        color.stroke_width(px(2.0)),
-                    ))
-                    .map_err(draw)?
-                    .label(s.label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new(
-                            vec![(x, y), (x + px(20.0) as i32, y)],
-                            color.stroke_width(px(2.0)),
-                        )
-                    });
-            }
-            for (label, x, y) in points {
-                chart
-                    .draw_series(std::iter::once(TriangleMarker::new(
-                        (*x, *y),
-                        px(6.0),
-                        BLACK.filled(),
-                    )))
-                    .map_err(draw)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        label.clone(),
-                        (*x, *y),
-                        font(14.0),
-                    )))
-                    .map_err(draw)?;
-            }
-            if series.iter().any(|s| !s.label.is_empty()) {
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .label_font(font(13.0))
-                    .legend_area_size(px(30.0))
-                    .border_style(BLACK)
-                    .draw()
-                    .map_err(draw)?;
-            }
-        }};
+/// Sizes and fonts scaled for the backend (×2 for PNG), and the plot's name for errors.
+struct Pen<'a> {
+    scale: f64,
+    out: &'a Path,
+}
+
+impl Pen<'_> {
+    /// `v` pixels at the plot's scale.
+    fn px(&self, v: f64) -> u32 {
+        (v * self.scale).round() as u32
     }
-    match (log_x, log_y) {
-        (true, true) => finish!(
-            builder
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-                .map_err(draw)?
-        ),
-        (true, false) => finish!(
-            builder
-                .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-                .map_err(draw)?
-        ),
-        (false, true) => finish!(
-            builder
-                .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                .map_err(draw)?
-        ),
-        (false, false) => finish!(builder.build_cartesian_2d(x0..x1, y0..y1).map_err(draw)?),
+
+    /// The plot font at `size` points, scaled.
+    fn font(&self, size: f64) -> (&'static str, f64) {
+        ("sans-serif", size * self.scale)
     }
-    root.present().map_err(draw)?;
-    Ok(())
+
+    /// A drawing error of backend `DB` as an error naming the plot.
+    fn error<DB: DrawingBackend>(
+        &self,
+    ) -> impl Fn(DrawingAreaErrorKind<DB::ErrorType>) -> anyhow::Error + '_ {
+        |e| anyhow::anyhow!("cannot draw {}: {e:?}", self.out.display())
+    }
 }
 
 /// A dot plot of one figure per category (the categories down the left, the figure along the
@@ -343,8 +371,7 @@ pub fn category_plot(
     let format = PlotFormat::of(out)?;
     let bytes = render_plot!(out, format, (800, height), |root, scale| draw_categories(
         root,
-        scale,
-        out,
+        &Pen { scale, out },
         title,
         categories,
         value_label,
@@ -356,8 +383,7 @@ pub fn category_plot(
 
 fn draw_categories<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
-    scale: f64,
-    out: &Path,
+    pen: &Pen,
     title: &str,
     categories: &[String],
     value_label: &str,
@@ -368,24 +394,24 @@ fn draw_categories<DB: DrawingBackend>(
         .flat_map(|s| s.points.iter().map(|p| p.1))
         .filter(|v| plottable(*v, false))
         .collect();
-    anyhow::ensure!(!values.is_empty(), "nothing to plot for {}", out.display());
+    anyhow::ensure!(
+        !values.is_empty(),
+        "nothing to plot for {}",
+        pen.out.display()
+    );
     let (low, top) = bounds(values.iter().copied());
     let low = low.min(0.0);
     let x1 = axis_range((low, top), false, 1.0, 0.08, 0.0, true).end;
     let n = categories.len();
-    let px = |v: f64| (v * scale).round() as u32;
-    let font = |size: f64| ("sans-serif", size * scale);
-    let draw = |e: DrawingAreaErrorKind<DB::ErrorType>| {
-        anyhow::anyhow!("cannot draw {}: {e:?}", out.display())
-    };
-    root.fill(&WHITE).map_err(draw)?;
+    let error = pen.error::<DB>();
+    root.fill(&WHITE).map_err(&error)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, font(17.0))
-        .margin(px(15.0))
-        .x_label_area_size(px(50.0))
-        .y_label_area_size(px(300.0))
+        .caption(title, pen.font(17.0))
+        .margin(pen.px(15.0))
+        .x_label_area_size(pen.px(50.0))
+        .y_label_area_size(pen.px(300.0))
         .build_cartesian_2d(low..x1, 0.5..(n as f64 + 0.5))
-        .map_err(draw)?;
+        .map_err(&error)?;
     // Category k (from 1) is drawn at height n + 1 − k, so the first is on top.
     let name = |y: &f64| {
         let k = n as f64 + 1.0 - y;
@@ -398,17 +424,17 @@ fn draw_categories<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_desc(value_label)
-        .axis_desc_style(font(15.0))
-        .label_style(font(12.0))
+        .axis_desc_style(pen.font(15.0))
+        .label_style(pen.font(12.0))
         .y_labels(n + 1)
         .y_label_formatter(&name)
         .bold_line_style(BLACK.mix(0.15))
         .light_line_style(BLACK.mix(0.04))
         .draw()
-        .map_err(draw)?;
-    let palette = [&BLUE, &RED, &GREEN, &MAGENTA, &CYAN, &BLACK];
+        .map_err(&error)?;
+    let (dot, legend_x) = (pen.px(5.0), pen.px(10.0) as i32);
     for (k, s) in series.iter().enumerate() {
-        let color = palette[k % palette.len()];
+        let color = PALETTE[k % PALETTE.len()];
         let offset = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 0.15;
         chart
             .draw_series(
@@ -416,20 +442,20 @@ fn draw_categories<DB: DrawingBackend>(
                     .iter()
                     .filter(|p| plottable(p.1, false))
                     .map(|&(c, v)| {
-                        Circle::new((v, n as f64 + 1.0 - c + offset), px(5.0), color.filled())
+                        Circle::new((v, n as f64 + 1.0 - c + offset), dot, color.filled())
                     }),
             )
-            .map_err(draw)?
+            .map_err(&error)?
             .label(s.label.clone())
-            .legend(move |(x, y)| Circle::new((x + px(10.0) as i32, y), px(5.0), color.filled()));
+            .legend(move |(x, y)| Circle::new((x + legend_x, y), dot, color.filled()));
     }
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
-        .label_font(font(13.0))
+        .label_font(pen.font(13.0))
         .border_style(BLACK)
         .draw()
-        .map_err(draw)?;
-    root.present().map_err(draw)?;
+        .map_err(&error)?;
+    root.present().map_err(&error)?;
     Ok(())
 }

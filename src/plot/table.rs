@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::Context;
 
 use super::range::plottable;
-use super::{PlotFormat, PlotSpec, Series, render_line_plot};
+use super::{LinePlot, PlotFormat, PlotSpec, Series};
 use crate::input::{TABLE_LIMIT, read_bytes, shorten};
 
 /// The index of column `name` in `header`: an exact match, or the header's name before its
@@ -148,14 +148,13 @@ fn render_table(
     } else {
         spec.title.clone()
     };
-    render_line_plot(
-        out,
-        format,
-        &title,
-        &header_of(&header, xi),
-        &y_label,
-        (spec.log_x, spec.log_y),
-        &series,
-        &spec.points,
-    )
+    LinePlot {
+        title: &title,
+        x_label: &header_of(&header, xi),
+        y_label: &y_label,
+        log: (spec.log_x, spec.log_y),
+        series: &series,
+        points: &spec.points,
+    }
+    .render(out, format)
 }

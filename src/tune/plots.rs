@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use super::outputs::{self, ValidationRow, metric, validation_metrics};
 use super::{Evaluation, TuneSpec};
 use crate::metrics::Metrics;
-use crate::plot::{Series, line_plot};
+use crate::plot::{LinePlot, Series};
 
 /// Draws the plots (PNG and SVG): the best so far against evaluations, the Pareto front of
 /// the first two objectives, and the validation's first objective metric, tuned against
@@ -31,33 +31,33 @@ pub fn write_plots(
     };
     let lines = convergence_lines(spec, evaluations);
     draw("convergence", &|out| {
-        line_plot(
-            out,
-            &format!(
+        LinePlot {
+            title: &format!(
                 "{}: best feasible so far, relative to the default gains",
                 spec.name
             ),
-            "evaluation",
-            "best so far / default [1]",
-            (false, true),
-            &lines,
-            &[],
-        )
+            x_label: "evaluation",
+            y_label: "best so far / default [1]",
+            log: (false, true),
+            series: &lines,
+            points: &[],
+        }
+        .write(out)
     });
     if spec.objectives.len() >= 2 {
         let (a, b) = (&spec.objectives[0], &spec.objectives[1]);
         let label = |o: &super::Objective| format!("{} [{}]", o.name(), units.unit_of(&o.metric));
         let (all, front, marks) = pareto_series(evaluations, a, b);
         draw("pareto", &|out| {
-            line_plot(
-                out,
-                &format!("{}: {} against {}", spec.name, b.name(), a.name()),
-                &label(a),
-                &label(b),
-                (true, true),
-                &[all.clone(), front.clone()],
-                &marks,
-            )
+            LinePlot {
+                title: &format!("{}: {} against {}", spec.name, b.name(), a.name()),
+                x_label: &label(a),
+                y_label: &label(b),
+                log: (true, true),
+                series: &[all.clone(), front.clone()],
+                points: &marks,
+            }
+            .write(out)
         });
     }
     for m in validation_metrics(spec)
