@@ -16,8 +16,10 @@ pub const STICTION_SPEED: f64 = 1e-3;
 /// Slip speed of a wheel contact above which, with `physics.coulomb_sliding`, its sliding
 /// friction is applied by the simulator rather than solved by Rapier (m/s).
 ///
-/// NOTE: measured on this robot (docs/design.md#sliding-friction-fix): at 2 cm/s the hand-off does not chatter; at
-/// 5 mm/s one step's force can reverse the slip and it does.
+/// NOTE: measured on this robot (docs/design.md#sliding-friction-fix): an unclipped μ_k N
+/// reversed a slip ending below 5 mm/s, and one ending at 2 cm/s above μ_k N ≈ 25 N. The force
+/// is now clipped to the impulse that stops the slip (`sliding.rs`), and this speed only says
+/// who holds a slow slip: Rapier's contact, whose direction is off by up to 5° there.
 pub const SLIDE_SPEED: f64 = 0.02;
 
 /// Each ground contact manifold gets the μ of the map at its contact point, times the robot

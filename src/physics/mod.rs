@@ -12,6 +12,7 @@ mod convert;
 mod friction;
 mod measure;
 mod params;
+mod sliding;
 mod world;
 
 pub use crate::initial::InitialState;

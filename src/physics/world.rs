@@ -181,7 +181,7 @@ impl World {
             bodies[self.chassis].add_torque(-t, true);
         }
         if self.coulomb_sliding {
-            self.apply_sliding_friction();
+            self.apply_sliding_friction(torque);
         }
         if self.lateral_stiffness_per_load > 0.0 {
             self.update_lateral_springs();
