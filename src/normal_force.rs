@@ -2,10 +2,13 @@
 //! it (the torque limiter, the analytic predictor): one rule that resolves N from the latest
 //! measurement and the robot's loads.
 
+use std::sync::Arc;
+
 use serde::{Deserialize, Serialize};
 
+use crate::ground::Ground;
 use crate::measurement::Measurement;
-use crate::robot::LoadModel;
+use crate::robot::{LoadModel, in_body_frame};
 
 /// Where N comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -14,7 +17,8 @@ pub enum NormalForceSource {
     /// The paper's constant (Table 1: N_r = 98.1 N, in fact the whole robot's weight;
     /// docs/design.md#item-7).
     Paper,
-    /// The statics of the URDF (≈ 40 N per wheel for robots/twmr.urdf).
+    /// The statics of the URDF (≈ 40 N per wheel for robots/twmr.urdf on level ground; on a
+    /// slope with its pull's pitch and roll transfer, [`LoadModel::at_on_slope`]).
     Static,
     /// The contact normal force measured at the latest physics step (statics before the first
     /// contact is solved).
@@ -36,20 +40,29 @@ impl NormalForceSource {
 }
 
 /// Resolves N per wheel `[right, left]` from a measurement.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct NormalForces {
     source: NormalForceSource,
     paper_value: f64,
     loads: LoadModel,
+    /// The ground, for its pull along itself under the robot (a slope's g sin α).
+    ground: Arc<Ground>,
 }
 
 impl NormalForces {
     /// N from `source`; `paper_value` (N) is the constant of [`NormalForceSource::Paper`].
-    pub fn new(source: NormalForceSource, paper_value: f64, loads: LoadModel) -> Self {
+    /// `loads` on `ground`.
+    pub fn new(
+        source: NormalForceSource,
+        paper_value: f64,
+        loads: LoadModel,
+        ground: Arc<Ground>,
+    ) -> Self {
         NormalForces {
             source,
             paper_value,
             loads,
+            ground,
         }
     }
 
@@ -60,15 +73,16 @@ impl NormalForces {
             NormalForceSource::Measured if !m.contact_known() => NormalForceSource::Static,
             s => s,
         };
-        let statics = self.loads.static_loads;
+        let along = || {
+            let world = self.ground.terrain().gravity_at(m.x, m.y).0;
+            in_body_frame(world, m.theta)
+        };
+        let wheels = |l: [f64; 3]| [l[0], l[1]];
         match source {
             NormalForceSource::Paper => [self.paper_value; 2],
             NormalForceSource::Measured => [0, 1].map(|i| m.wheels[i].normal_force.max(0.0)),
-            NormalForceSource::Model => {
-                let l = self.loads.at(0.0, m.v * m.omega);
-                [l[0], l[1]]
-            }
-            NormalForceSource::Static => [statics[0].max(0.0), statics[1].max(0.0)],
+            NormalForceSource::Model => wheels(self.loads.at_on_slope(0.0, m.v * m.omega, along())),
+            NormalForceSource::Static => wheels(self.loads.at_on_slope(0.0, 0.0, along())),
         }
     }
 }

@@ -54,3 +54,38 @@ fn the_climb_limit_is_the_closed_form_within_half_a_degree() {
         );
     }
 }
+
+/// The loads the analytic twin assumes on a slope are the measured ones: the slope's pull at the
+/// COM height moves m h g sin α / L onto the caster (measured at 10° and 22°: wheels 35.92 N and
+/// 29.42 N; the level-ground statics of g cos α, used before, gave 39.53 N and 37.21 N, +10 %
+/// and +26 %).
+#[test]
+fn the_twin_carries_the_measured_loads_up_a_slope() {
+    for angle in [10.0, 22.0] {
+        let scene = common::scene(
+            "scenes/slope_climb.toml",
+            &[
+                "analytic.enabled=true",
+                &format!("ground.slope.angle_deg={angle}"),
+            ],
+        );
+        let model = common::robot(&scene);
+        let mut sim = twmr_sim::sim::Simulation::new(&scene, &model);
+        let mut worst = 0.0f64;
+        while let Some(s) = sim.step() {
+            if s.t < 1.0 {
+                continue;
+            }
+            let twin = s.analytic.expect("the twin runs").twin_normal;
+            for (i, w) in s.measurement.wheels.iter().enumerate() {
+                worst = worst.max((twin[i] / w.normal_force - 1.0).abs());
+            }
+        }
+        // measured 0.34 % (10°), 0.37 % (22°) at the worst step after 1 s
+        assert!(
+            worst < 0.01,
+            "{angle}°: the twin's loads {:.2} % off",
+            100.0 * worst
+        );
+    }
+}

@@ -16,7 +16,7 @@ use super::{AnalyticParams, Params, State};
 use crate::ground::{Friction, Ground};
 use crate::measurement::Measurement;
 use crate::normal_force::NormalForces;
-use crate::robot::{LoadModel, WheelModel};
+use crate::robot::{LoadModel, WheelModel, in_body_frame};
 use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
 use crate::slip::{WheelParams, paper_limit};
@@ -113,7 +113,12 @@ impl AnalyticModels {
             model: SlipModel::new(planar),
             ground: setup.ground.clone(),
             loads,
-            predictor_normals: NormalForces::new(params.normal_force, paper_normal_force, loads),
+            predictor_normals: NormalForces::new(
+                params.normal_force,
+                paper_normal_force,
+                loads,
+                setup.ground.clone(),
+            ),
             slip: setup.slip,
             wheels: robot.wheels.clone(),
             twin: start,
@@ -146,11 +151,12 @@ impl AnalyticModels {
             |s: &State| [0, 1].map(|i| self.wheels[i].motor_torque(command[i], s.velocity[3 + i]));
         let torque = motor(&twin);
         let applied = motor(&measured);
-        let loads = self.loads.at(self.twin_accel.0, self.twin_accel.1);
-        let twin_normal = [loads[0], loads[1]];
         // Gravity along the ground under each robot (parry3d's normal there).
-        self.model
-            .set_plane_gravity(self.ground.terrain().gravity_at(twin.x, twin.y).0);
+        let along = self.ground.terrain().gravity_at(twin.x, twin.y).0;
+        let (a_x, a_y) = self.twin_accel;
+        let loads = (self.loads).at_on_slope(a_x, a_y, in_body_frame(along, twin.theta));
+        let twin_normal = [loads[0], loads[1]];
+        self.model.set_plane_gravity(along);
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);

@@ -165,6 +165,7 @@ impl Controller {
                 limiter.normal_force,
                 limiter.paper_normal_force,
                 loads,
+                setup.ground.clone(),
             ),
             assumed_mu: limiter.mu,
             margin: limiter.margin,

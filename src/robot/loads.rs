@@ -48,13 +48,26 @@ impl LoadModel {
     ///   caster, whose reaction N_c shifts too) move outward by δ = m_s a_y / (c (N_R + N_L))
     ///   over the wheels' contacts.
     pub fn at(&self, a_x: f64, a_y: f64) -> [f64; 3] {
+        self.at_on_slope(a_x, a_y, [0.0, 0.0])
+    }
+
+    /// [`LoadModel::at`] on ground that pulls the robot along itself with `gravity_along`
+    /// (m/s², body frame: forward, left; g sin α on an incline α): the pull acts at the COM as
+    /// an inertial force −m·a does, so the moments take m h (a − g_along), and the sprung mass
+    /// deflects by m_s (a_y − g_y) / (c (N_R + N_L)). Facing uphill (g_x = −g sin α) the
+    /// caster behind the axle takes m h g sin α / |x_c| off the wheels; the wheels' spin term
+    /// 2 I_w a_x / R stays with the robot's own acceleration.
+    pub fn at_on_slope(&self, a_x: f64, a_y: f64, gravity_along: [f64; 2]) -> [f64; 3] {
         let [right, left, caster] = self.static_loads;
-        let moment_per_acceleration =
-            self.mass * self.com_height + 2.0 * self.wheel_spin_inertia / self.wheel_radius;
-        let caster_now = (caster + moment_per_acceleration * a_x / (-self.caster_x)).max(0.0);
+        let body = self.mass * self.com_height;
+        let moment_per_acceleration = body + 2.0 * self.wheel_spin_inertia / self.wheel_radius;
+        // Written so that level ground (g_along = 0) rounds as without the pull.
+        let pitch = moment_per_acceleration * a_x - body * gravity_along[0];
+        let caster_now = (caster + pitch / (-self.caster_x)).max(0.0);
+        let f_y = a_y - gravity_along[1];
         let onto_axle = caster - caster_now;
         let deflection = if self.lateral_stiffness_per_load > 0.0 {
-            self.sprung_mass * a_y / (self.lateral_stiffness_per_load * (right + left))
+            self.sprung_mass * f_y / (self.lateral_stiffness_per_load * (right + left))
         } else {
             0.0
         };
@@ -62,11 +75,19 @@ impl LoadModel {
         // the caster's reaction, which takes its share of the moment off the wheels.
         let gravity = (right + left + caster) / self.mass;
         let shifted_load = self.sprung_mass * gravity - caster_now;
-        let roll = (moment_per_acceleration * a_y + shifted_load * deflection) / self.half_track;
+        let roll = (moment_per_acceleration * a_y - body * gravity_along[1]
+            + shifted_load * deflection)
+            / self.half_track;
         [
             (right + (onto_axle + roll) / 2.0).max(0.0),
             (left + (onto_axle - roll) / 2.0).max(0.0),
             caster_now,
         ]
     }
+}
+
+/// `v` (world x, y) in the frame of a robot heading `theta`: (forward, left).
+pub fn in_body_frame(v: [f64; 2], theta: f64) -> [f64; 2] {
+    let (s, c) = theta.sin_cos();
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
 }

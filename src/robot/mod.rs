@@ -15,7 +15,7 @@ mod urdf;
 pub use error::{RobotError, UrdfProblem};
 pub use hull::{HULL_VERTEX_LIMIT, POINT_BUDGET};
 pub use links::VISUAL_MESH_BUDGET;
-pub use loads::LoadModel;
+pub use loads::{LoadModel, in_body_frame};
 pub use mesh::MeshFormat;
 pub use model::{
     BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, VisualGeometry,
