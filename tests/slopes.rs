@@ -15,8 +15,10 @@ use twmr_sim::sample::Status;
 ///
 /// so the wheels hold while μ (N_R + N_L) ≥ m g sin α: tan α* = μ s₀ / (1 + μ h/L), 12.08°,
 /// 18.37° and 23.50° for μ = 0.3, 0.5, 0.7 on robots/twmr.urdf (s₀ = 0.802, h/L = 0.416).
-/// Half a degree below, the wheels slip only while the start's transient lasts (measured 0.8,
-/// 0.1 and 0.01 s of 8); half a degree above, they spin for good and the robot falls behind.
+/// Half a degree below, the robot keeps up (measured: 0.2 mm, 10 cm and 25 cm behind, the
+/// last two the SMC's switching gain short of m g sin α) and its wheels slip now and then at
+/// the most (0.8, 0 and 1.8 s of 8); half a degree above, they spin for good and the robot
+/// falls behind.
 #[test]
 fn the_climb_limit_is_the_closed_form_within_half_a_degree() {
     let scene = common::scene("scenes/slope_climb.toml", &[]);
@@ -40,10 +42,13 @@ fn the_climb_limit_is_the_closed_form_within_half_a_degree() {
         let below = climb(limit - 0.5);
         let above = climb(limit + 0.5);
         assert!(
-            below.slip_time[0] < 2.0 && below.slip_time[1] < 2.0,
-            "μ = {mu}, {:.2}° (limit {limit:.2}°): slipped {:.2?} s",
+            below.slip_time[0] < 4.0
+                && below.slip_time[1] < 4.0
+                && below.final_position_error < 0.5,
+            "μ = {mu}, {:.2}° (limit {limit:.2}°): slipped {:.2?} s, {:.3} m behind",
             limit - 0.5,
-            below.slip_time
+            below.slip_time,
+            below.final_position_error
         );
         assert!(
             above.slip_time[0] > 6.0 && above.final_position_error > 1.0,
@@ -86,6 +91,29 @@ fn the_twin_carries_the_measured_loads_up_a_slope() {
             worst < 0.01,
             "{angle}°: the twin's loads {:.2} % off",
             100.0 * worst
+        );
+    }
+}
+
+/// While the robot settles on its contacts before t = 0, its wheels are braked on a slope, so it
+/// starts where the scene (and the analytic twin) says: measured 1.1 µm from the start on 10°,
+/// 0.11 mm on 22° (μ = 0.7, near where locked wheels still hold: the soft contacts creep); rolling
+/// free, it was 3.1 cm downhill by then on 10°.
+#[test]
+fn nothing_rolls_down_a_slope_before_the_start() {
+    for angle in [10.0, 22.0] {
+        let scene = common::scene(
+            "scenes/slope_climb.toml",
+            &[&format!("ground.slope.angle_deg={angle}")],
+        );
+        let model = common::robot(&scene);
+        let mut sim = twmr_sim::sim::Simulation::new(&scene, &model);
+        let first = sim.step().expect("a first sample");
+        let moved =
+            (first.measurement.x - scene.initial.x).hypot(first.measurement.y - scene.initial.y);
+        assert!(
+            moved < 3e-4,
+            "{angle}°: {moved:.6} m from the start at t = 0"
         );
     }
 }

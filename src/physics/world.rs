@@ -121,7 +121,22 @@ impl World {
     /// step and the wheels slip for a step or two while they sink δ ≈ 0.3 mm (measured in the
     /// tight turn: 1 cm/s of slip at t = 1 ms, and a false slip prediction at 2 ms). Settled,
     /// the first step starts from the static loads.
+    ///
+    /// On ground that pulls the robot along itself (a slope) the wheels' spin is locked while
+    /// it settles, as a parked robot's brakes would: free, it rolled 2.4–3.1 cm downhill before
+    /// t = 0, while the analytic twin starts at the scene's pose. Level ground needs no brake.
     fn settle(&mut self, seconds: f64) {
+        let q = self.physics.bodies[self.chassis].translation();
+        let pull = self
+            .friction_map
+            .ground
+            .terrain()
+            .gravity_at(q.x as f64, q.y as f64)
+            .0;
+        let brake = pull != [0.0, 0.0];
+        if brake {
+            self.lock_wheel_spin(true);
+        }
         let bodies = &mut self.physics.bodies;
         let initial: Vec<(Vec3, Vec3)> = self
             .bodies
@@ -135,10 +150,22 @@ impl World {
         for _ in 0..(seconds / self.dt).round() as usize {
             self.physics.step_with_events(&self.friction_map, &());
         }
+        if brake {
+            self.lock_wheel_spin(false);
+        }
         let bodies = &mut self.physics.bodies;
         for (h, (linvel, angvel)) in self.bodies.iter().zip(initial) {
             bodies[*h].set_linvel(linvel, true);
             bodies[*h].set_angvel(angvel, true);
+        }
+    }
+
+    /// Locks (or frees) each wheel's spin about its axle, the joints' ANG_X.
+    fn lock_wheel_spin(&mut self, locked: bool) {
+        for w in &self.wheels {
+            if let Some(joint) = self.physics.impulse_joints.get_mut(w.joint, true) {
+                joint.data.locked_axes.set(JointAxesMask::ANG_X, locked);
+            }
         }
     }
 
