@@ -570,9 +570,11 @@ fn trace(file: &str, overrides: &[&str]) -> Vec<(f64, f64, f64)> {
 /// On a 10° slope with every contact as grippy as the ground (the caster too), the robot held
 /// by its controller stays iff μ ≥ tan α = 0.176 (measured: 0.21 mm in 3 s at μ = 0.19), and
 /// below slides down like a block, at g (sin α − μ cos α) (measured −0.351 m/s² at μ = 0.14
-/// against −0.351, −0.737 at 0.10 against −0.737: 0.011 % and 0.008 % off).
+/// against −0.351, −0.737 at 0.10 against −0.737: 0.011 % and 0.008 % off). Just above tan α
+/// the caster's grip and the spinning wheels' kinetic friction hold it, not the wheels' static
+/// grip (that is `a_robot_on_a_slope_holds_by_its_wheels_static_grip_iff_mu_exceeds_the_closed_form`).
 #[test]
-fn a_robot_on_a_slope_holds_iff_mu_exceeds_tan_alpha_and_else_slides_like_a_block() {
+fn a_robot_on_a_grippy_caster_holds_on_a_slope_iff_mu_exceeds_tan_alpha_else_slides_like_a_block() {
     let alpha = 10f64.to_radians();
     let tan = alpha.tan();
     let held = trace(

@@ -117,3 +117,44 @@ fn nothing_rolls_down_a_slope_before_the_start() {
         );
     }
 }
+
+/// Standing on a 10° slope with a frictionless caster, the robot is held by its wheels' static
+/// grip alone: the caster takes m h g sin α / L of their load, so they hold iff
+/// μ ≥ μ* = tan α / (s₀ − (h/L) tan α) (0.242 on robots/twmr.urdf). At 1.2 μ* the wheels do not
+/// slip at all (measured 0 s of 5, 0.4 mm off); at 0.8 μ* they spin and the robot slides down
+/// (4.96 s, 3.5 m). (With the caster as grippy as the wheels, `slope_hold.toml` as shipped, the
+/// robot holds just above tan α while its wheels spin.)
+#[test]
+fn a_robot_on_a_slope_holds_by_its_wheels_static_grip_iff_mu_exceeds_the_closed_form() {
+    let scene = common::scene("scenes/slope_hold.toml", &[]);
+    let loads = common::robot(&scene).load_model(9.81);
+    let [right, left, caster] = loads.static_loads;
+    let share = (right + left) / (right + left + caster);
+    let lever = loads.com_height / -loads.caster_x;
+    let tan = 10f64.to_radians().tan();
+    let mu_star = tan / (share - lever * tan);
+    let hold = |mu: f64| {
+        let (status, m) = simulate(
+            "scenes/slope_hold.toml",
+            &["robot.caster_friction=0.0", &format!("ground.mu={mu}")],
+        );
+        assert_eq!(status, Status::Completed, "μ = {mu:.3}");
+        m
+    };
+    let grips = hold(1.2 * mu_star);
+    assert!(
+        grips.slip_time == [0.0, 0.0] && grips.final_position_error < 5e-3,
+        "μ = 1.2 μ* = {:.3}: slipped {:?} s, {:.4} m off",
+        1.2 * mu_star,
+        grips.slip_time,
+        grips.final_position_error
+    );
+    let slides = hold(0.8 * mu_star);
+    assert!(
+        slides.slip_time[0] > 4.0 && slides.final_position_error > 1.0,
+        "μ = 0.8 μ* = {:.3}: slipped {:?} s, {:.3} m off",
+        0.8 * mu_star,
+        slides.slip_time,
+        slides.final_position_error
+    );
+}
