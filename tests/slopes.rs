@@ -5,6 +5,16 @@ mod common;
 use common::simulate;
 use twmr_sim::sample::Status;
 
+/// The robot's statics on level ground that the slope's closed forms take: the wheels' share of
+/// the weight s₀ = (L − d)/L and h/L (COM height over the caster contact's distance behind the
+/// axle).
+fn statics(file: &str) -> (f64, f64) {
+    let loads = common::robot(&common::scene(file, &[])).load_model(9.81);
+    let [right, left, caster] = loads.static_loads;
+    let share = (right + left) / (right + left + caster);
+    (share, loads.com_height / -loads.caster_x)
+}
+
 /// Driving straight up an incline α at constant speed, the wheels must push m g sin α; the
 /// frictionless caster gives none, and the slope's pull at the COM height h moves load off the
 /// wheels onto the caster (moments about its contact, L behind the axle, the COM d behind):
@@ -21,11 +31,7 @@ use twmr_sim::sample::Status;
 /// falls behind.
 #[test]
 fn the_climb_limit_is_the_closed_form_within_half_a_degree() {
-    let scene = common::scene("scenes/slope_climb.toml", &[]);
-    let loads = common::robot(&scene).load_model(9.81);
-    let [right, left, caster] = loads.static_loads;
-    let share = (right + left) / (right + left + caster);
-    let lever = loads.com_height / -loads.caster_x;
+    let (share, lever) = statics("scenes/slope_climb.toml");
     for mu in [0.3, 0.5, 0.7] {
         let limit = (mu * share / (1.0 + mu * lever)).atan().to_degrees();
         let climb = |angle: f64| {
@@ -126,11 +132,7 @@ fn nothing_rolls_down_a_slope_before_the_start() {
 /// robot holds just above tan α while its wheels spin.)
 #[test]
 fn a_robot_on_a_slope_holds_by_its_wheels_static_grip_iff_mu_exceeds_the_closed_form() {
-    let scene = common::scene("scenes/slope_hold.toml", &[]);
-    let loads = common::robot(&scene).load_model(9.81);
-    let [right, left, caster] = loads.static_loads;
-    let share = (right + left) / (right + left + caster);
-    let lever = loads.com_height / -loads.caster_x;
+    let (share, lever) = statics("scenes/slope_hold.toml");
     let tan = 10f64.to_radians().tan();
     let mu_star = tan / (share - lever * tan);
     let hold = |mu: f64| {

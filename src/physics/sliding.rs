@@ -24,6 +24,8 @@ impl World {
     /// The contact hook gives Rapier's contact μ = 0 while the simulator applies the friction.
     pub(super) fn apply_sliding_friction(&mut self, torque: [f64; 2]) {
         let dt = self.physics.integration_parameters.dt;
+        // The robot's mass properties, summed once a step and only if a wheel slides.
+        let mut robot: Option<MassProperties> = None;
         for (i, torque) in torque.into_iter().enumerate() {
             let (collider, body) = (self.wheels[i].collider, self.wheels[i].body);
             let contact = self.contact_point(i);
@@ -43,7 +45,10 @@ impl World {
                 let spin_up = axle * (torque as f32 * dt / spin_inertia);
                 let to_stop = direction.dot(tangential + spin_up.cross(lever));
                 if to_stop > 0.0 {
-                    let compliance = direction.dot(self.contact_compliance(i, contact) * direction);
+                    let robot = robot.get_or_insert_with(|| self.robot_mass_properties());
+                    let compliance =
+                        self.contact_compliance(i, contact, robot, (axle, spin_inertia));
+                    let compliance = direction.dot(compliance * direction);
                     let friction = self
                         .friction_map
                         .ground
@@ -89,19 +94,20 @@ impl World {
     /// to the contact), and the wheel's slide along the axle when it rides on a spring. The
     /// other contacts only stiffen the robot, so K is an upper bound: the friction it stops a
     /// slip with never overshoots.
-    fn contact_compliance(&self, i: usize, contact: Vec3) -> Mat3 {
-        let bodies = &self.physics.bodies;
-        let robot: MassProperties = (self.bodies.iter())
-            .map(|h| {
-                let b = &bodies[*h];
-                b.mass_properties().local_mprops.transform_by(b.position())
-            })
-            .sum();
+    ///
+    /// `robot` is [`World::robot_mass_properties`], `(axle, spin_inertia)` the wheel's
+    /// [`World::spin_axis_and_inertia`].
+    fn contact_compliance(
+        &self,
+        i: usize,
+        contact: Vec3,
+        robot: &MassProperties,
+        (axle, spin_inertia): (Vec3, f32),
+    ) -> Mat3 {
         let r = cross_matrix(contact - robot.local_com);
         let rigid = Mat3::from_diagonal(Vec3::splat(robot.inv_mass))
             - r * robot.reconstruct_inverse_inertia_matrix() * r;
-        let wheel = &bodies[self.wheels[i].body];
-        let (axle, spin_inertia) = self.spin_axis_and_inertia(i);
+        let wheel = &self.physics.bodies[self.wheels[i].body];
         let arm = axle.cross(contact - wheel.center_of_mass());
         let spin = outer(arm, arm) * (1.0 / spin_inertia);
         let slide = if self.lateral_stiffness_per_load > 0.0 {
@@ -110,6 +116,17 @@ impl World {
             Mat3::ZERO
         };
         rigid + spin + slide
+    }
+
+    /// The mass properties of all the robot's bodies together, in the world frame.
+    fn robot_mass_properties(&self) -> MassProperties {
+        let bodies = &self.physics.bodies;
+        (self.bodies.iter())
+            .map(|h| {
+                let b = &bodies[*h];
+                b.mass_properties().local_mprops.transform_by(b.position())
+            })
+            .sum()
     }
 
     /// Wheel `i`'s axle (world, unit) and its moment of inertia about it (kg·m²).
