@@ -2,6 +2,8 @@
 //! joints) shared by every consumer — the Rapier world, the controller's feed-forward, the
 //! torque limiter, the analytic models and the recording's geometry.
 
+mod caster;
+mod caster_chain;
 mod error;
 mod hull;
 mod links;
@@ -12,6 +14,10 @@ mod resolve;
 mod spec;
 mod urdf;
 
+pub use caster::{
+    AXLE_TILT_LIMIT_DEG, DEFAULT_ROLLING_RESISTANCE, DEFAULT_SWIVEL_DAMPING,
+    DEFAULT_SWIVEL_FRICTION, MIN_TRAIL, SWIVEL_TILT_LIMIT_DEG, SwivelCasterModel, wrap_angle,
+};
 pub use error::{RobotError, UrdfProblem};
 pub use hull::{HULL_VERTEX_LIMIT, POINT_BUDGET};
 pub use links::VISUAL_MESH_BUDGET;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
 
-use super::{LoadModel, MeshFormat};
+use super::{LoadModel, MeshFormat, SwivelCasterModel};
 use crate::measurement::Side;
 
 /// A collision or visual primitive, in the URDF's conventions (cylinder axis along local z).
@@ -213,12 +213,16 @@ impl WheelModel {
 /// The passive caster.
 #[derive(Debug, Clone)]
 pub struct CasterModel {
-    /// The URDF link.
+    /// The URDF link that touches the ground: `robot.caster_link`, or a swivel caster's wheel.
     pub link: String,
     /// Index into [`RobotModel::bodies`].
     pub body: usize,
-    /// Lowest point of its collision shapes, in the chassis frame (m).
+    /// Lowest point of its collision shapes, in the chassis frame (m); a swivel caster's at the
+    /// zero position of its joints.
     pub contact_in_chassis: Vector3<f64>,
+    /// The swivel and the caster wheel, when the URDF has them ([`super::caster`]); `None` for
+    /// a caster welded to its body (a ball, a skid).
+    pub swivel: Option<SwivelCasterModel>,
 }
 
 /// Everything the simulator knows about the robot, in SI units, f64.

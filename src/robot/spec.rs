@@ -35,6 +35,16 @@ pub struct RobotSpec {
     /// welded to the chassis, which a factor > 0 drags over the ground (≈ 13.9 N at μ = 0.7)
     /// and which then damps the yaw mode.
     pub caster_friction: f64,
+    /// Viscous damping of a swivel caster's swivel c_s (N·m·s/rad): torque −c_s ψ̇. Absent: the
+    /// swivel joint's URDF `<dynamics damping>`, else
+    /// [`super::caster::DEFAULT_SWIVEL_DAMPING`]. Only for a swivel caster ([`super::caster`]).
+    pub caster_swivel_damping: Option<f64>,
+    /// Coulomb friction of a swivel caster's swivel (N·m). Absent: the swivel joint's URDF
+    /// `<dynamics friction>`, else [`super::caster::DEFAULT_SWIVEL_FRICTION`].
+    pub caster_swivel_friction: Option<f64>,
+    /// Rolling-resistance coefficient c_rr of a swivel caster's wheel: a torque c_rr N r against
+    /// its spin (N its load, r its radius), i.e. a drag c_rr N at the contact.
+    pub caster_rolling_resistance: f64,
 }
 
 impl Default for RobotSpec {
@@ -49,6 +59,9 @@ impl Default for RobotSpec {
             motor_peak_torque: None,
             motor_no_load_speed: None,
             caster_friction: 0.0,
+            caster_swivel_damping: None,
+            caster_swivel_friction: None,
+            caster_rolling_resistance: super::caster::DEFAULT_ROLLING_RESISTANCE,
         }
     }
 }
@@ -62,7 +75,29 @@ impl RobotSpec {
         if let Some(w) = self.motor_no_load_speed {
             param::positive("motor_no_load_speed", w, "(rad/s)")?;
         }
-        param::non_negative("caster_friction", self.caster_friction, "(factor)")
+        param::non_negative("caster_friction", self.caster_friction, "(factor)")?;
+        if let Some(c) = self.caster_swivel_damping {
+            param::non_negative("caster_swivel_damping", c, "(N·m·s/rad)")?;
+        }
+        if let Some(t) = self.caster_swivel_friction {
+            param::non_negative("caster_swivel_friction", t, "(N·m)")?;
+        }
+        param::non_negative(
+            "caster_rolling_resistance",
+            self.caster_rolling_resistance,
+            "(coefficient)",
+        )?;
+        if self.caster_rolling_resistance > 1.0 {
+            return Err(ParamError::new(
+                "caster_rolling_resistance",
+                format!(
+                    "got {}, expected a coefficient of at most 1 (0.005–0.02 for a hard caster \
+                     wheel on a hard floor)",
+                    param::shown(self.caster_rolling_resistance)
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

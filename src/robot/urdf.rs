@@ -2,14 +2,17 @@
 //! links into rigid bodies, then identify the two wheels and the caster.
 //!
 //! Links joined by `fixed` joints are merged into one rigid body (their masses and inertias
-//! combined), as Drake and MuJoCo do; each wheel joint starts a body of its own. Movable joints
-//! other than the two wheel joints are frozen in their zero position, with a warning.
+//! combined), as Drake and MuJoCo do; each wheel joint starts a body of its own, and so do a
+//! swivel caster's two joints ([`super::caster_chain`]). Other movable joints are frozen in
+//! their zero position, with a warning.
 
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{Isometry3, Unit, Vector3};
 
+use super::caster;
+use super::caster_chain::{self, CasterChain};
 use super::error::{RobotError, UrdfProblem};
 use super::links::{BodyBuilder, Meshes, pose, rgba, wheel_size};
 use super::resolve::MeshResolver;
@@ -54,7 +57,16 @@ impl RobotModel {
         reader.check_names().map_err(error)?;
         let root = reader.root().map_err(error)?;
         let mut warnings = Vec::new();
-        let (bodies, wheel_bodies) = reader.merge_bodies(root, &mut warnings).map_err(error)?;
+        let chain = caster_chain::find_chain(robot, spec, root);
+        if let CasterChain::NotASwivel(reason) = &chain {
+            warnings.push(format!(
+                "caster `{}` is not simulated as a swivel caster: {reason}; its joints are frozen",
+                spec.caster_link
+            ));
+        }
+        let (bodies, wheel_bodies) = reader
+            .merge_bodies(root, &chain.joints(), &mut warnings)
+            .map_err(error)?;
         let right = reader
             .wheel(Side::Right, &bodies, &wheel_bodies, root)
             .map_err(error)?;
@@ -62,7 +74,9 @@ impl RobotModel {
             .wheel(Side::Left, &bodies, &wheel_bodies, root)
             .map_err(error)?;
         check_wheel_pair(&right, &left).map_err(error)?;
-        let caster = reader.caster(&bodies).map_err(error)?;
+        let caster = reader
+            .caster(&bodies, &chain, &wheel_bodies)
+            .map_err(error)?;
 
         let q_in_chassis = (right.centre_in_chassis + left.centre_in_chassis) / 2.0;
         let forward = left.drive_axis_in_chassis.cross(&Vector3::z());
@@ -159,7 +173,7 @@ struct UrdfReader<'a> {
     meshes: Meshes,
 }
 
-/// Wheel joint name → index of the body it starts.
+/// Wheel (or swivel caster) joint name → index of the body it starts.
 type WheelBodies<'a> = HashMap<&'a str, usize>;
 
 impl<'a> UrdfReader<'a> {
@@ -288,10 +302,12 @@ impl<'a> UrdfReader<'a> {
         }
     }
 
-    /// Walks the tree from the root, merging links joined by non-wheel joints into one body.
+    /// Walks the tree from the root, merging links joined by non-wheel joints into one body;
+    /// `caster_joints` (a swivel caster's) start bodies of their own too.
     fn merge_bodies(
         &self,
         root: &'a str,
+        caster_joints: &[&str],
         warnings: &mut Vec<String>,
     ) -> Result<(Vec<BodyModel>, WheelBodies<'a>), UrdfProblem> {
         struct Pending<'a> {
@@ -331,8 +347,9 @@ impl<'a> UrdfReader<'a> {
                 let origin = pose(&joint.origin).ok_or_else(|| {
                     UrdfProblem::unphysical_origin(&format!("joint `{}`", joint.name))
                 })?;
-                let is_wheel =
-                    joint.name == spec.wheel_right_joint || joint.name == spec.wheel_left_joint;
+                let is_wheel = joint.name == spec.wheel_right_joint
+                    || joint.name == spec.wheel_left_joint
+                    || caster_joints.contains(&joint.name.as_str());
                 if is_wheel {
                     let pose_in_chassis =
                         bodies[p.body].model.pose_in_chassis * p.pose_in_body * origin;
@@ -429,8 +446,24 @@ impl<'a> UrdfReader<'a> {
         })
     }
 
-    /// The caster: the lowest point of its link's colliders.
-    fn caster(&self, bodies: &[BodyModel]) -> Result<CasterModel, UrdfProblem> {
+    /// The caster: a swivel caster's wheel, or the lowest point of its link's colliders (or of
+    /// the links fixed or frozen below it, where it has none).
+    fn caster(
+        &self,
+        bodies: &[BodyModel],
+        chain: &CasterChain,
+        joint_bodies: &WheelBodies,
+    ) -> Result<CasterModel, UrdfProblem> {
+        if let CasterChain::Swivel { swivel, wheel } = chain {
+            let (swivel, contact) =
+                caster::swivel_model(swivel, wheel, bodies, joint_bodies, self.spec)?;
+            return Ok(CasterModel {
+                link: swivel.wheel_link.clone(),
+                body: swivel.wheel_body,
+                contact_in_chassis: contact,
+                swivel: Some(swivel),
+            });
+        }
         let link = &self.spec.caster_link;
         let is_wheel_link = self.robot.joints.iter().any(|j| {
             (j.name == self.spec.wheel_right_joint || j.name == self.spec.wheel_left_joint)
@@ -451,19 +484,22 @@ impl<'a> UrdfReader<'a> {
         if is_wheel_link || on_a_wheel || bodies[CHASSIS].name == *link {
             return Err(UrdfProblem::CasterIsNotACaster(link.clone()));
         }
-        let mut lowest: Option<Vector3<f64>> = None;
-        for c in bodies[body].colliders.iter().filter(|c| &c.link == link) {
+        let links = caster_chain::welded_contact_links(self.robot, link, &bodies[body]);
+        let mut lowest: Option<(Vector3<f64>, &str)> = None;
+        for c in (bodies[body].colliders.iter()).filter(|c| links.contains(&c.link.as_str())) {
             let pose_in_chassis = bodies[body].pose_in_chassis * c.pose;
             let z = c.shape.lowest_z(&pose_in_chassis);
             let xy = pose_in_chassis.translation.vector;
-            if lowest.is_none_or(|p| z < p.z) {
-                lowest = Some(Vector3::new(xy.x, xy.y, z));
+            if lowest.is_none_or(|(p, _)| z < p.z) {
+                lowest = Some((Vector3::new(xy.x, xy.y, z), &c.link));
             }
         }
+        let (contact, touching) = lowest.ok_or_else(|| UrdfProblem::NoCasterShape(link.clone()))?;
         Ok(CasterModel {
-            link: link.clone(),
+            link: touching.to_string(),
             body,
-            contact_in_chassis: lowest.ok_or_else(|| UrdfProblem::NoCasterShape(link.clone()))?,
+            contact_in_chassis: contact,
+            swivel: None,
         })
     }
 }
