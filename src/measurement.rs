@@ -103,6 +103,15 @@ pub struct Measurement {
     pub wheels: [WheelMeasurement; 2],
     /// Caster contact normal force (N).
     pub caster_normal_force: f64,
+    /// Friction force of the ground on the caster along the heading (N): a swivel caster
+    /// wheel's rolling resistance, a welded caster's drag (0 while frictionless).
+    pub caster_friction_long: f64,
+    /// Friction force of the ground on the caster along the axle (+y of the robot) (N): what a
+    /// swivel caster pushes the chassis sideways with (less its fork's and wheel's own m·a).
+    pub caster_friction_lat: f64,
+    /// A swivel caster's swivel angle ψ (rad, in (−π, π], about the swivel axis, up; 0 at the
+    /// URDF's zero position); NaN for a welded caster.
+    pub caster_swivel_angle: f64,
 }
 
 impl Measurement {

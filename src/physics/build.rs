@@ -103,7 +103,7 @@ pub(super) fn insert_bodies(
 
     let mut handles = Vec::new();
     for (index, body) in model.bodies.iter().enumerate() {
-        let pose = chassis_pose * body.pose_in_chassis;
+        let pose = chassis_pose * super::caster::initial_pose_in_chassis(model, index, init);
         let com_world = pose * Point3::from(body.com);
         let mut angvel = omega_world;
         if let Some(w) = model.wheels.iter().find(|w| w.body == index) {
@@ -113,6 +113,8 @@ pub(super) fn insert_bodies(
             angvel +=
                 (chassis_pose.rotation * w.drive_axis_in_chassis.into_inner()) * (u / w.radius);
         }
+        let centre_velocity = point_velocity(pose.translation.vector);
+        angvel += super::caster::initial_spin(model, index, &pose, &centre_velocity);
         let i = &body.inertia;
         let inertia = Mat3::from_cols_array(&[
             i[(0, 0)] as f32,
@@ -141,9 +143,9 @@ pub(super) fn insert_bodies(
     handles
 }
 
-/// Colliders: the wheels' contact shapes (friction factor 1), and the URDF collision shapes of
-/// the other bodies (the caster's with `caster_friction`). Mass comes from the URDF inertials,
-/// so colliders carry no density.
+/// Colliders: the wheels' contact shapes (friction factor 1, a swivel caster's wheel too), and
+/// the URDF collision shapes of the other bodies (a welded caster's with `caster_friction`).
+/// Mass comes from the URDF inertials, so colliders carry no density.
 pub(super) fn insert_colliders(
     physics: &mut PhysicsWorld,
     model: &RobotModel,
@@ -163,6 +165,10 @@ pub(super) fn insert_colliders(
                 Some(bodies[index]),
             );
             wheels[side] = Some(handle);
+            continue;
+        }
+        if let Some(collider) = super::caster::wheel_collider(model, index, robot.wheel_shape) {
+            caster.push(physics.insert_collider(collider, Some(bodies[index])));
             continue;
         }
         for c in &body.colliders {

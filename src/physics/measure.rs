@@ -117,11 +117,10 @@ impl World {
                     .mu_at(contact.x as f64, contact.y as f64),
             };
         }
-        let caster_normal_force = self
+        let caster_force = self
             .caster_colliders
             .iter()
-            .map(|c| self.ground_contact_force(*c).0.z as f64)
-            .sum();
+            .fold(Vec3::ZERO, |sum, c| sum + self.ground_contact_force(*c).0);
         Measurement {
             t: self.time(),
             x: q.x as f64,
@@ -133,7 +132,10 @@ impl World {
             lateral: v_q.dot(axle) as f64,
             omega: chassis_angvel.z as f64,
             wheels,
-            caster_normal_force,
+            caster_normal_force: caster_force.z as f64,
+            caster_friction_long: caster_force.dot(heading) as f64,
+            caster_friction_lat: caster_force.dot(axle) as f64,
+            caster_swivel_angle: self.swivel_angle(),
         }
     }
 }

@@ -7,6 +7,7 @@
 //! are hidden from it).
 
 mod build;
+mod caster;
 mod contact;
 mod convert;
 mod friction;

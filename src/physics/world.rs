@@ -4,6 +4,7 @@
 use rapier3d::prelude::*;
 
 use super::build::{insert_bodies, insert_colliders, insert_ground, insert_wheel_joints};
+use super::caster::{CasterHandles, insert_swivel_caster};
 use super::convert::{from_pose, to_vec3};
 use super::friction::SurfaceFriction;
 use super::params::PhysicsParams;
@@ -34,6 +35,8 @@ pub struct World {
     pub(super) chassis: RigidBodyHandle,
     pub(super) wheels: [WheelHandles; 2],
     pub(super) caster_colliders: Vec<ColliderHandle>,
+    /// A swivel caster's bodies and joints (`None` for a welded caster).
+    pub(super) caster: Option<CasterHandles>,
     pub(super) q_in_chassis: Vec3,
     pub(super) forward_in_chassis: Vec3,
     pub(super) slip: SlipCriterion,
@@ -75,6 +78,7 @@ impl World {
             physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
         }
         let joints = insert_wheel_joints(&mut physics, model, &bodies, params, -g.z);
+        let caster = insert_swivel_caster(&mut physics, model, &bodies);
 
         let wheel_handles = |side: usize| {
             let w = &model.wheels[side];
@@ -104,6 +108,7 @@ impl World {
             applied_friction: [Vec3::ZERO; 2],
             bodies,
             caster_colliders: colliders.caster,
+            caster,
             q_in_chassis: to_vec3(&model.q_in_chassis),
             forward_in_chassis: to_vec3(&model.forward_in_chassis),
             slip: setup.slip,
@@ -213,6 +218,7 @@ impl World {
         if self.lateral_stiffness_per_load > 0.0 {
             self.update_lateral_springs();
         }
+        self.update_caster_losses();
         self.step_raw();
     }
 

@@ -177,6 +177,27 @@ pub(super) const ROBOT: &[Spec] = {
             R(|s| s.measurement.caster_normal_force),
         ),
         (
+            "caster_friction_long",
+            "N",
+            Some("friction_force"),
+            "ground friction on the caster along the heading",
+            R(|s| s.measurement.caster_friction_long),
+        ),
+        (
+            "caster_friction_lat",
+            "N",
+            Some("friction_force"),
+            "ground friction on the caster along the axle (+y)",
+            R(|s| s.measurement.caster_friction_lat),
+        ),
+        (
+            "caster_swivel_angle",
+            "rad",
+            None,
+            "swivel caster's swivel angle from its zero position (NaN: welded caster)",
+            R(|s| s.measurement.caster_swivel_angle),
+        ),
+        (
             "sideslip_ratio",
             "s",
             Some("artefacts"),
