@@ -104,9 +104,9 @@ impl RobotModel {
     /// β = φ − asin(ω d / |v_S|)
     /// ```
     ///
-    /// (the other root, β + π − 2 asin(…), leads the axis and is unstable); ψ = β − β₀, with β₀
+    /// (the other root, β + π + 2 asin(…), leads the axis and is unstable); ψ = β − β₀, with β₀
     /// the heading of the trailing wheel at ψ = 0. Straight ahead (ω = 0) the wheel trails
-    /// behind S (β = φ); for a caster at x_c behind the axle, tan φ = ω x_c / u.
+    /// behind S (β = φ); for a swivel at x_s on the centre line, tan φ = ω x_s / u.
     pub fn swivel_steady_angle(&self, u: f64, w: f64, omega: f64) -> Option<f64> {
         let swivel = self.caster.swivel.as_ref()?;
         let forward = self.forward_in_chassis.into_inner();

@@ -234,7 +234,7 @@ impl<'a> Tree<'a> {
             )
         })?;
         let trail = trail_vector(&swivel_frame, &up, &wheel_frame, &axle, radius).norm();
-        if trail < MIN_TRAIL {
+        if trail.is_nan() || trail < MIN_TRAIL {
             return Err(format!(
                 "the caster wheel of `{}` touches the ground {:.1} mm from the axis of the \
                  swivel `{}`, expected a trail of at least {:.0} mm (without it nothing turns \

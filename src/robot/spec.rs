@@ -17,7 +17,8 @@ pub struct RobotSpec {
     pub wheel_right_joint: String,
     /// The joint driving the left wheel (y = +a).
     pub wheel_left_joint: String,
-    /// The passive caster's link.
+    /// The passive caster's link: a welded caster's (a ball, a skid), or any link of a swivel
+    /// caster's chain (its wheel, its fork, a mount above its swivel: [`super::caster_chain`]).
     pub caster_link: String,
     /// Directories where `package://NAME/...` mesh paths are looked for (each either a package
     /// named NAME or a directory holding packages), relative to the scene file; then the
@@ -30,10 +31,10 @@ pub struct RobotSpec {
     pub motor_peak_torque: Option<f64>,
     /// Motor no-load speed of both wheels (rad/s); absent: the joints' `<limit velocity>`.
     pub motor_no_load_speed: Option<f64>,
-    /// Caster friction: the caster–ground pair's μ is this factor times the surface μ. 0 by
-    /// default: an ideal swivel caster resists no motion, while the URDF's caster is a ball
-    /// welded to the chassis, which a factor > 0 drags over the ground (≈ 13.9 N at μ = 0.7)
-    /// and which then damps the yaw mode.
+    /// Caster friction of a welded caster: the caster–ground pair's μ is this factor times the
+    /// surface μ. 0 by default, an ideal caster that resists no motion; a factor > 0 drags the
+    /// welded ball over the ground (≈ 13.9 N at μ = 0.7), which then damps the yaw mode. A
+    /// swivel caster simulated as one rolls on the surface's μ instead.
     pub caster_friction: f64,
     /// Viscous damping of a swivel caster's swivel c_s (N·m·s/rad): torque −c_s ψ̇. Absent: the
     /// swivel joint's URDF `<dynamics damping>`, else
