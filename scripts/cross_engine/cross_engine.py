@@ -518,8 +518,8 @@ def main():
     ph = tw_sum["scene"]["physics"]
     meta = {"engines": descs,
             "twmr": (f"Rapier, dt {ph['dt'] * 1e3:g} ms, {ph['substeps']} substeps, Coulomb friction cone per "
-                     f"contact, coulomb_sliding {ph['coulomb_sliding']}, lateral_stiffness_per_load "
-                     f"{ph['lateral_stiffness_per_load']:g}, wheels {tw_sum['scene']['robot']['wheel_shape']}; "
+                     f"contact, coulomb_sliding {ph['coulomb_sliding']}, tyre "
+                     f"{tw_sum['scene']['tyre']['model']}, wheels {tw_sum['scene']['robot']['wheel_shape']}; "
                      f"overrides {twmr_side.TWMR_SET}"),
             "robot": {"mass": rb.mass, "effective_mass": rb.effective_mass, "com_x_z": rb.com,
                       "wheel_radius": rb.wheel_radius, "half_track": rb.half_track,

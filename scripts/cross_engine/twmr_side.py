@@ -1,8 +1,8 @@
 """Our side: the twmr binary on the repository's scenes (or a scene written here), read back.
 
-TWMR_SET is the one place that says how twmr is set up for the comparison: rigid axles,
-Coulomb contacts (today `physics.lateral_stiffness_per_load = 0`; when the tyre law lands this
-becomes `tyre.model = "rigid"`). Every twmr run of these scripts gets these overrides.
+TWMR_SET is the one place that says how twmr is set up for the comparison: rigid tyres (point
+contacts with Coulomb friction, `tyre.model = "rigid"`, the default). Every twmr run of these
+scripts gets these overrides.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import subprocess
 from robot import REPO, URDF
 
 TWMR_SET = [
-    "physics.lateral_stiffness_per_load=0",   # rigid axles: point contacts, Coulomb friction
+    'tyre.model="rigid"',   # point contacts, Coulomb friction
 ]
 
 
