@@ -36,3 +36,14 @@ impl InitialState {
         Ok(())
     }
 }
+
+/// The slip the robot starts with, the same for the physics and the analytic twin: none for
+/// rigid tyres; under a tyre law, the slip of the steady state of the initial motion (the
+/// tyres pre-deflected, so that the run has no start-up transient of its own).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct InitialSlip {
+    /// Q's velocity along the axle, to the left (m/s): the lateral slip w.
+    pub lateral: f64,
+    /// Each wheel's longitudinal slip s_x = R γ̇ − u_i, `[right, left]` (m/s).
+    pub wheel: [f64; 2],
+}

@@ -38,6 +38,7 @@ pub mod ground;
 pub mod physics;
 pub mod robot;
 pub mod trajectory;
+pub mod tyre;
 
 // The loop and its observers.
 pub mod metrics;

@@ -21,6 +21,7 @@ use crate::physics::PhysicsParams;
 use crate::record::RecordParams;
 use crate::robot::RobotSpec;
 use crate::trajectory::TrajectorySpec;
+use crate::tyre::TyreParams;
 
 /// A scene error: always names the file, and the key (with its line in the file, unless an
 /// override gave the value) where one is at fault. See [`crate::load::FileError`].
@@ -63,6 +64,9 @@ pub struct Scene {
     /// Physics step and solver settings.
     #[serde(default)]
     pub physics: PhysicsParams,
+    /// The tyres' law of slip, shared by the physics and the analytic models.
+    #[serde(default)]
+    pub tyre: TyreParams,
     /// What to record, and how often.
     #[serde(default)]
     pub record: RecordParams,
@@ -230,7 +234,7 @@ impl Scene {
                 ),
             ));
         }
-        let tables: [(&str, Result<(), ParamError>); 9] = [
+        let tables: [(&str, Result<(), ParamError>); 10] = [
             ("ground", self.ground.validate()),
             ("robot", self.robot.validate()),
             ("initial", self.initial.validate()),
@@ -238,6 +242,7 @@ impl Scene {
             ("controller", self.controller.validate()),
             ("limiter", self.limiter.validate()),
             ("physics", self.physics.validate()),
+            ("tyre", self.tyre.validate()),
             ("record", self.record.validate()),
             ("analytic", self.analytic.validate()),
         ];

@@ -6,9 +6,10 @@
 use std::sync::Arc;
 
 use crate::ground::Ground;
-use crate::initial::InitialState;
+use crate::initial::{InitialSlip, InitialState};
 use crate::robot::{LoadModel, RobotModel};
 use crate::slip::SlipCriterion;
+use crate::tyre::TyreLaw;
 
 /// The parts of a run shared by the boxes of its loop.
 #[derive(Debug, Clone)]
@@ -19,6 +20,13 @@ pub struct RunSetup<'a> {
     pub ground: Arc<Ground>,
     /// Where the robot starts (the physics' bodies and the analytic twin alike).
     pub initial: InitialState,
+    /// The slip it starts with (the physics and the twin alike).
+    pub initial_slip: InitialSlip,
+    /// The tyre law of slip; `None` for rigid tyres.
+    pub tyre: Option<TyreLaw>,
+    /// The lateral stiffness per unit load of rigid tyres' wheel mounts (1/m, 0 for rigid
+    /// axles); 0 under a tyre law, whose cornering stiffness is the tyre's lateral compliance.
+    pub lateral_stiffness_per_load: f64,
     /// Normal loads under acceleration, under the gravity into the ground at the start.
     pub loads: LoadModel,
     /// What counts as slip.
@@ -26,17 +34,23 @@ pub struct RunSetup<'a> {
 }
 
 impl<'a> RunSetup<'a> {
-    /// The setup of `model` on `ground` from `initial`: the loads are the robot's under the part
-    /// of gravity into the ground under the start (g cos α on a slope), with tyres of lateral
-    /// stiffness `lateral_stiffness_per_load` per unit load (1/m; 0 for rigid ones).
+    /// The setup of `model` on `ground` from `initial` on tyres `tyre` (`None`: rigid, their
+    /// wheels on lateral springs of `lateral_stiffness_per_load` × N, 1/m), starting without
+    /// slip ([`RunSetup::with_initial_slip`] sets it): the loads are the robot's under the part
+    /// of gravity into the ground under the start (g cos α on a slope).
     pub fn new(
         model: &'a RobotModel,
         ground: Ground,
         initial: InitialState,
-        lateral_stiffness_per_load: f64,
+        (tyre, lateral_stiffness_per_load): (Option<TyreLaw>, f64),
         slip: SlipCriterion,
     ) -> Self {
         let into_ground = ground.terrain().gravity_at(initial.x, initial.y).1;
+        let lateral_stiffness_per_load = if tyre.is_some() {
+            0.0
+        } else {
+            lateral_stiffness_per_load
+        };
         let loads = model
             .load_model(into_ground)
             .with_lateral_compliance(lateral_stiffness_per_load);
@@ -44,8 +58,19 @@ impl<'a> RunSetup<'a> {
             model,
             ground: Arc::new(ground),
             initial,
+            initial_slip: InitialSlip::default(),
+            tyre,
+            lateral_stiffness_per_load,
             loads,
             slip,
+        }
+    }
+
+    /// The same setup starting with `initial_slip`.
+    pub fn with_initial_slip(self, initial_slip: InitialSlip) -> Self {
+        RunSetup {
+            initial_slip,
+            ..self
         }
     }
 }

@@ -43,15 +43,19 @@ pub struct Simulation {
 
 impl Simulation {
     /// The setup of a run of `scene` with the robot `model` (loaded once from the scene's
-    /// URDF): its ground, start, loads and definition of slip, built once.
+    /// URDF): its ground, start, tyres, loads and definition of slip, built once; under a tyre
+    /// law it starts in the steady state of its initial motion
+    /// ([`crate::analytic::steady::initial_slip`]).
     pub fn setup<'a>(scene: &Scene, model: &'a RobotModel) -> RunSetup<'a> {
-        RunSetup::new(
+        let setup = RunSetup::new(
             model,
             Ground::new(&scene.ground, scene.physics.gravity),
             scene.initial.clone(),
-            scene.physics.lateral_stiffness_per_load,
+            (scene.tyre.law(), scene.physics.lateral_stiffness_per_load),
             scene.physics.slip_criterion(),
-        )
+        );
+        let slip = crate::analytic::steady::initial_slip(&setup);
+        setup.with_initial_slip(slip)
     }
 
     /// Sets up the world, controller and (if the scene asks) the analytic models of a scene,

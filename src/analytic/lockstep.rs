@@ -93,8 +93,8 @@ pub fn measured_state(m: &Measurement) -> State {
 }
 
 impl AnalyticModels {
-    /// The analytic side of `setup` (its robot, normal loads, ground and definition of slip),
-    /// the twin starting at its initial state rolling without slip: the predictor takes its
+    /// The analytic side of `setup` (its robot, tyres, normal loads, ground and definition of
+    /// slip), the twin starting at its initial state with its initial slip: the predictor takes its
     /// normal loads as `params.normal_force` says (`paper_normal_force` N for "paper").
     pub fn new(setup: &RunSetup, params: &AnalyticParams, paper_normal_force: f64) -> Self {
         let (robot, initial, loads) = (setup.model, &setup.initial, setup.loads);
@@ -103,14 +103,16 @@ impl AnalyticModels {
             ..Params::new(robot)
         };
         let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
+        let slip = setup.initial_slip;
+        let spin = [0, 1].map(|i| spin[i] + slip.wheel[i] / planar.wheel_radius);
         let start = State {
             x: initial.x,
             y: initial.y,
             theta: initial.theta,
-            velocity: Vector5::new(initial.v, 0.0, initial.omega, spin[0], spin[1]),
+            velocity: Vector5::new(initial.v, slip.lateral, initial.omega, spin[0], spin[1]),
         };
         AnalyticModels {
-            model: SlipModel::new(planar),
+            model: SlipModel::new(planar).with_tyre(setup.tyre),
             ground: setup.ground.clone(),
             loads,
             predictor_normals: NormalForces::new(

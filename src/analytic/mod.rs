@@ -11,6 +11,7 @@
 mod lockstep;
 pub mod rolling;
 pub mod slip;
+pub mod steady;
 
 pub use lockstep::{AnalyticModels, AnalyticSample, measured_state};
 

@@ -16,11 +16,17 @@
 //!
 //! The two wheels' lateral constraints coincide (both contacts lie on the axle), so in the
 //! stick solve the lateral impulse is one unknown, shared in proportion to the normal loads.
+//!
+//! That is the `rigid` tyre. Under a tyre law of slip (`[tyre]`) the traction is the law's at
+//! the slip the step ends with, found by [`crate::tyre::implicit`] as in the contact physics,
+//! with the compliance K_ij = J_i M⁻¹ J_jᵀ.
 
 use nalgebra::{Matrix2, Matrix3, Matrix5, RowVector5, Vector2, Vector3, Vector5};
 
 use super::{Params, State};
 use crate::ground::Friction;
+use crate::tyre::TyreLaw;
+use crate::tyre::implicit::{TyreContact, tyre_forces};
 
 /// The result of one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +56,10 @@ pub struct SlipModel {
     stick_rows: [RowVector5<f64>; 3],
     /// (J M⁻¹ Jᵀ)⁻¹ over those rows (constant: M and J are).
     stick_inverse: Matrix3<f64>,
+    /// K_ij = J_i M⁻¹ J_jᵀ between the contacts.
+    compliance: [[Matrix2<f64>; 2]; 2],
+    /// The tyre law of slip; `None` for rigid tyres.
+    tyre: Option<TyreLaw>,
 }
 
 /// Gauss–Seidel sweeps of the slip solve.
@@ -74,16 +84,12 @@ impl SlipModel {
                 RowVector5::new(0.0, 1.0, 0.0, 0.0, 0.0),
             ],
         ];
-        let block_mass = [0, 1].map(|i| {
-            let j: &[RowVector5<f64>; 2] = &jacobian[i];
-            let mut k = Matrix2::zeros();
-            for a in 0..2 {
-                for b in 0..2 {
-                    k[(a, b)] = (j[a] * inv_mass * j[b].transpose())[0];
-                }
-            }
-            k
+        let compliance = [0, 1].map(|i| {
+            [0, 1].map(|j| {
+                Matrix2::from_fn(|a, b| (jacobian[i][a] * inv_mass * jacobian[j][b].transpose())[0])
+            })
         });
+        let block_mass = [compliance[0][0], compliance[1][1]];
         let block_inverse = block_mass.map(|k| k.try_inverse().unwrap_or_else(Matrix2::zeros));
         let stick_rows = [jacobian[0][0], jacobian[1][0], jacobian[0][1]];
         let mut k = Matrix3::zeros();
@@ -101,7 +107,14 @@ impl SlipModel {
             block_inverse,
             stick_rows,
             stick_inverse,
+            compliance,
+            tyre: None,
         }
+    }
+
+    /// The same model on tyres of the law `tyre` (`None`: rigid).
+    pub fn with_tyre(self, tyre: Option<TyreLaw>) -> Self {
+        SlipModel { tyre, ..self }
     }
 
     /// Its parameters.
@@ -162,7 +175,8 @@ impl SlipModel {
     }
 
     /// As [`Self::step`], but a wheel with `keep[i]` that sticks keeps the contact velocity it
-    /// starts with instead of being brought to zero in one step.
+    /// starts with instead of being brought to zero in one step (rigid tyres: a tyre law has
+    /// no stick, and keeps nothing).
     ///
     /// NOTE: a state measured from the contact physics carries contact velocities of a few
     /// mm/s that soft contacts allow while rolling. Zeroing them within one 1 ms step takes
@@ -190,7 +204,9 @@ impl SlipModel {
         let stick = self.stick_impulses(&v_free, normal, &target);
         let stick_traction = stick.map(|l| l / dt);
         let sticks = (0..2).all(|i| stick[i].norm() <= friction[i].mu_static * normal[i] * dt);
-        let (impulse, slipping) = if sticks {
+        let (impulse, slipping) = if let Some(law) = &self.tyre {
+            self.law_solve(law, &v0, &v_free, normal, friction, dt)
+        } else if sticks {
             (stick, [false, false])
         } else {
             self.slip_solve(&v_free, stick, normal, friction, dt, &target)
@@ -210,6 +226,36 @@ impl SlipModel {
             slipping,
             stick_traction,
         }
+    }
+
+    /// The impulses of the tyre law over the step, and which contacts slide whole.
+    fn law_solve(
+        &self,
+        law: &TyreLaw,
+        v0: &Vector5<f64>,
+        v_free: &Vector5<f64>,
+        normal: [f64; 2],
+        friction: [Friction; 2],
+        dt: f64,
+    ) -> ([Vector2<f64>; 2], [bool; 2]) {
+        let p = &self.params;
+        let contacts = [0, 1].map(|i| {
+            let rolling = p.wheel_radius * v0[3 + i];
+            let ground = v0[0] - v0[2] * p.wheel_y(i);
+            TyreContact {
+                free_velocity: self.contact_velocity(v_free, i),
+                reference_speed: law.reference_speed(rolling, ground),
+                normal: normal[i].max(0.0),
+                friction: friction[i],
+            }
+        });
+        let force = tyre_forces(law, &contacts, &self.compliance, dt);
+        let sliding = [0, 1].map(|i| {
+            let end = contacts[i].free_velocity
+                + (self.compliance[i][0] * force[0] + self.compliance[i][1] * force[1]) * dt;
+            law.is_sliding(end / contacts[i].reference_speed, friction[i])
+        });
+        (force.map(|f| f * dt), sliding)
     }
 
     fn slip_solve(

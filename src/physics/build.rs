@@ -5,9 +5,8 @@ use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
 use super::convert::{to_pose, to_vec3};
-use super::params::PhysicsParams;
 use crate::ground::Ground;
-use crate::initial::InitialState;
+use crate::initial::{InitialSlip, InitialState};
 use crate::robot::{CHASSIS, RobotModel, RobotSpec, Shape, WheelModel, WheelShape};
 
 /// A Rapier collider for a URDF primitive at `pose` (body frame).
@@ -86,11 +85,13 @@ pub(super) fn insert_ground(physics: &mut PhysicsWorld, ground: &Ground) -> Coll
 }
 
 /// The robot's rigid bodies at the initial state: Q at (x, y, q_height) with yaw θ, moving at
-/// (v, ω), the wheels rolling without slip. Mass properties come from the URDF inertials.
+/// (v, ω) and sideways at the slip's lateral velocity, the wheels spinning at (u_i + s_x,i)/R
+/// (rolling without slip for rigid tyres). Mass properties come from the URDF inertials.
 pub(super) fn insert_bodies(
     physics: &mut PhysicsWorld,
     model: &RobotModel,
     init: &InitialState,
+    slip: &InitialSlip,
 ) -> Vec<RigidBodyHandle> {
     let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), init.theta);
     let q_world = Vector3::new(init.x, init.y, model.q_height());
@@ -98,18 +99,22 @@ pub(super) fn insert_bodies(
         Isometry3::from_parts(Translation3::from(q_world - yaw * model.q_in_chassis), yaw);
     let forward_world = yaw * model.forward_in_chassis.into_inner();
     let omega_world = Vector3::new(0.0, 0.0, init.omega);
-    let point_velocity =
-        |p: Vector3<f64>| forward_world * init.v + omega_world.cross(&(p - q_world));
+    let lateral_world = Vector3::z().cross(&forward_world);
+    let point_velocity = |p: Vector3<f64>| {
+        forward_world * init.v + lateral_world * slip.lateral + omega_world.cross(&(p - q_world))
+    };
 
     let mut handles = Vec::new();
     for (index, body) in model.bodies.iter().enumerate() {
         let pose = chassis_pose * body.pose_in_chassis;
         let com_world = pose * Point3::from(body.com);
         let mut angvel = omega_world;
-        if let Some(w) = model.wheels.iter().find(|w| w.body == index) {
-            // Start rolling without slip: γ̇ = u_i / R.
+        let is_wheel = model.wheels.iter().any(|w| w.body == index);
+        if let Some(side) = model.wheels.iter().position(|w| w.body == index) {
+            // γ̇ = (u_i + s_x,i) / R.
+            let w = &model.wheels[side];
             let centre = pose.translation.vector;
-            let u = point_velocity(centre).dot(&forward_world);
+            let u = point_velocity(centre).dot(&forward_world) + slip.wheel[side];
             angvel +=
                 (chassis_pose.rotation * w.drive_axis_in_chassis.into_inner()) * (u / w.radius);
         }
@@ -134,6 +139,9 @@ pub(super) fn insert_bodies(
                     .additional_mass_properties(mass_props)
                     .linvel(to_vec3(&point_velocity(com_world.coords)))
                     .angvel(to_vec3(&angvel))
+                    // Rapier caps a body's rotation at π/4 per step (785 rad/s at 1 ms) unless
+                    // told otherwise: a spinning wheel is round, and may spin faster.
+                    .allow_fast_rotation(is_wheel)
                     .can_sleep(false),
             ),
         );
@@ -205,7 +213,7 @@ pub(super) fn insert_wheel_joints(
     physics: &mut PhysicsWorld,
     model: &RobotModel,
     bodies: &[RigidBodyHandle],
-    params: &PhysicsParams,
+    lateral_stiffness_per_load: f64,
     normal_gravity: f64,
 ) -> [ImpulseJointHandle; 2] {
     // The tyre springs are sized by the loads into the ground (g cos α on a slope).
@@ -214,10 +222,10 @@ pub(super) fn insert_wheel_joints(
     for (side, w) in model.wheels.iter().enumerate() {
         let parent_pose = model.bodies[CHASSIS].pose_in_chassis;
         let anchor_in_chassis = parent_pose.inverse() * Point3::from(w.centre_in_chassis);
-        let joint: GenericJoint = if params.lateral_stiffness_per_load > 0.0 {
+        let joint: GenericJoint = if lateral_stiffness_per_load > 0.0 {
             // The joint frame's x is the spin axis: spin (ANG_X) and sliding along the axle
             // (LIN_X, held by the spring motor) are free.
-            let (k, c) = lateral_spring(params.lateral_stiffness_per_load, statics[side], w.mass);
+            let (k, c) = lateral_spring(lateral_stiffness_per_load, statics[side], w.mass);
             GenericJointBuilder::new(
                 JointAxesMask::LIN_Y
                     | JointAxesMask::LIN_Z

@@ -7,12 +7,14 @@
 //! are hidden from it).
 
 mod build;
+mod compliance;
 mod contact;
 mod convert;
 mod friction;
 mod measure;
 mod params;
 mod sliding;
+mod tyre;
 mod world;
 
 pub use crate::initial::InitialState;

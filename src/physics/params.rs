@@ -32,13 +32,16 @@ pub struct PhysicsParams {
     /// the simulator, instead of Rapier's (which clips the stick impulse −K⁻¹Δv to the cone and
     /// so points it off the slip by 5–13° under combined slip: a wheel's effective mass is
     /// ≈ 19:1 anisotropic). Below [`crate::physics::SLIDE_SPEED`] Rapier's contact holds.
-    /// Ball wheels only (one contact point); cylinder wheels keep Rapier's friction.
+    /// Ball wheels only (one contact point); cylinder wheels keep Rapier's friction. Rigid
+    /// tyres only: under a tyre law (`[tyre]`) the simulator applies every wheel's friction.
     pub coulomb_sliding: bool,
     /// Lateral stiffness of each wheel per unit of its normal load (1/m): the wheel may move
     /// along its axle on a spring of stiffness k = this × N (N of the last step), as a
     /// compliant tyre's lateral force grows with load. Two rigid contacts on one axle share a
     /// lateral force in a proportion the solver picks (statically indeterminate); springs
     /// ∝ N share it ∝ N, as the analytic model assumes. 0: a rigid axle (a revolute joint).
+    /// Rigid tyres only (`tyre.model = "rigid"`): under a tyre law the law's cornering stiffness
+    /// is the tyre's lateral compliance, and the axles are rigid.
     pub lateral_stiffness_per_load: f64,
     /// Gravitational acceleration (m/s², pointing down −z).
     pub gravity: f64,

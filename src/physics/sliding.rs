@@ -15,9 +15,9 @@ impl World {
     /// ```
     ///
     /// with N of the last step, Δv_τ what the wheel's motor torque alone does to the contact's
-    /// velocity in the step, and K the robot's compliance at the contact
-    /// ([`World::contact_compliance`]). That is μ_k N while the contact goes on sliding the same
-    /// way, and the impulse that stops it in the step where it would stop: implicit Coulomb
+    /// velocity in the step, and K the robot's compliance at the contact (its rigid body's, the
+    /// wheel's spin, and its slide along the axle on a lateral spring: `compliance.rs`). That is μ_k N while the contact goes on sliding the
+    /// same way, and the impulse that stops it in the step where it would stop: implicit Coulomb
     /// friction. (An explicit μ_k N changes the slip by μ_k N K dt in a step, 0.07 m/s at
     /// μ_k N = 32 N and dt = 1 ms, and reverses a slip that is about to end.) Where the torque
     /// alone stops or reverses the slip (s ≤ 0) the contact is Rapier's this step, to stick.
@@ -46,8 +46,9 @@ impl World {
                 let to_stop = direction.dot(tangential + spin_up.cross(lever));
                 if to_stop > 0.0 {
                     let robot = robot.get_or_insert_with(|| self.robot_mass_properties());
-                    let compliance =
-                        self.contact_compliance(i, contact, robot, (axle, spin_inertia));
+                    let compliance = self.rigid_compliance(contact, contact, robot)
+                        + self.spin_compliance(i, contact, (axle, spin_inertia))
+                        + self.slide_compliance(i, axle);
                     let compliance = direction.dot(compliance * direction);
                     let friction = self
                         .friction_map
@@ -67,106 +68,6 @@ impl World {
             self.friction_map.sliding[i] = sliding;
             self.applied_friction[i] = force;
         }
-        // The contact hook runs only while it has work: a friction map, or a sliding wheel
-        // (Rapier's narrow phase never recycles the contacts of a hooked pair).
-        let hooked = !self.friction_map.ground.friction().is_uniform_coulomb()
-            || self.friction_map.sliding.iter().any(|s| *s);
-        let hooks = if hooked {
-            ActiveHooks::MODIFY_SOLVER_CONTACTS
-        } else {
-            ActiveHooks::empty()
-        };
-        let ground = &mut self.physics.colliders[self.friction_map.ground_collider];
-        if ground.active_hooks() != hooks {
-            ground.set_active_hooks(hooks);
-        }
-    }
-
-    /// How the robot's velocity at wheel `i`'s contact point answers an impulse P there:
-    /// Δv = K P, with
-    ///
-    /// ```text
-    /// K = 1/M − [r]ₓ I⁻¹ [r]ₓ  +  (a × ρ)(a × ρ)ᵀ / I_a  (+ a aᵀ / m_w with lateral springs),
-    /// ```
-    ///
-    /// the robot as one rigid body (mass M, inertia I about its centre of mass, r from there to
-    /// the contact), the wheel's spin about its axle a (inertia I_a, ρ from the wheel's centre
-    /// to the contact), and the wheel's slide along the axle when it rides on a spring. The
-    /// other contacts only stiffen the robot, so K is an upper bound: the friction it stops a
-    /// slip with never overshoots.
-    ///
-    /// `robot` is [`World::robot_mass_properties`], `(axle, spin_inertia)` the wheel's
-    /// [`World::spin_axis_and_inertia`].
-    fn contact_compliance(
-        &self,
-        i: usize,
-        contact: Vec3,
-        robot: &MassProperties,
-        (axle, spin_inertia): (Vec3, f32),
-    ) -> Mat3 {
-        let r = cross_matrix(contact - robot.local_com);
-        let rigid = Mat3::from_diagonal(Vec3::splat(robot.inv_mass))
-            - r * robot.reconstruct_inverse_inertia_matrix() * r;
-        let wheel = &self.physics.bodies[self.wheels[i].body];
-        let arm = axle.cross(contact - wheel.center_of_mass());
-        let spin = outer(arm, arm) * (1.0 / spin_inertia);
-        let slide = if self.lateral_stiffness_per_load > 0.0 {
-            outer(axle, axle) * wheel.mass_properties().local_mprops.inv_mass
-        } else {
-            Mat3::ZERO
-        };
-        rigid + spin + slide
-    }
-
-    /// The mass properties of all the robot's bodies together, in the world frame.
-    fn robot_mass_properties(&self) -> MassProperties {
-        let bodies = &self.physics.bodies;
-        (self.bodies.iter())
-            .map(|h| {
-                let b = &bodies[*h];
-                b.mass_properties().local_mprops.transform_by(b.position())
-            })
-            .sum()
-    }
-
-    /// Wheel `i`'s axle (world, unit) and its moment of inertia about it (kg·m²).
-    fn spin_axis_and_inertia(&self, i: usize) -> (Vec3, f32) {
-        let w = &self.wheels[i];
-        let body = &self.physics.bodies[w.body];
-        let local = w.drive_axis_in_body.normalize();
-        let inertia = body
-            .mass_properties()
-            .local_mprops
-            .reconstruct_inertia_matrix();
-        (body.rotation() * local, local.dot(inertia * local))
-    }
-}
-
-/// [v]ₓ, the matrix of v × ·.
-fn cross_matrix(v: Vec3) -> Mat3 {
-    Mat3::from_cols(
-        Vec3::new(0.0, v.z, -v.y),
-        Vec3::new(-v.z, 0.0, v.x),
-        Vec3::new(v.y, -v.x, 0.0),
-    )
-}
-
-/// a bᵀ.
-fn outer(a: Vec3, b: Vec3) -> Mat3 {
-    Mat3::from_cols(a * b.x, a * b.y, a * b.z)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_cross_matrix_crosses_and_the_outer_product_projects() {
-        let (r, v) = (Vec3::new(0.3, -1.2, 2.0), Vec3::new(-0.7, 0.4, 1.1));
-        assert!((cross_matrix(r) * v - r.cross(v)).length() < 1e-6);
-        // −[r]ₓ[r]ₓ v = |r|² v − r (r·v): the rigid-body compliance about a point.
-        let lhs = -(cross_matrix(r) * cross_matrix(r)) * v;
-        assert!((lhs - (v * r.length_squared() - r * r.dot(v))).length() < 1e-5);
-        assert!((outer(r, v) * v - r * v.length_squared()).length() < 1e-6);
+        self.update_contact_hook();
     }
 }

@@ -13,6 +13,7 @@ use crate::robot::RobotModel;
 use crate::robot::{CHASSIS, RobotSpec, WheelModel, WheelShape};
 use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
+use crate::tyre::TyreLaw;
 
 /// How long the robot settles on its contacts at rest before t = 0 (s).
 const SETTLE_TIME: f64 = 0.2;
@@ -37,11 +38,14 @@ pub struct World {
     pub(super) q_in_chassis: Vec3,
     pub(super) forward_in_chassis: Vec3,
     pub(super) slip: SlipCriterion,
-    /// Apply sliding friction ourselves (`physics.coulomb_sliding`).
+    /// Apply sliding friction ourselves (`physics.coulomb_sliding`), for rigid tyres.
     pub(super) coulomb_sliding: bool,
-    /// Lateral wheel stiffness per unit load (1/m); 0 for rigid axles.
+    /// The tyre law of slip, whose forces the simulator applies; `None` for rigid tyres.
+    pub(super) tyre: Option<TyreLaw>,
+    /// Lateral wheel stiffness per unit load of rigid tyres (1/m); 0 for rigid axles and under
+    /// a tyre law (whose cornering stiffness is the tyre's lateral compliance).
     pub(super) lateral_stiffness_per_load: f64,
-    /// The sliding friction applied to each wheel over the last step (world, N).
+    /// The friction applied to each wheel by the simulator over the last step (world, N).
     pub(super) applied_friction: [Vec3; 2],
     dt: f64,
     steps: u64,
@@ -65,7 +69,7 @@ impl World {
         integration.friction_in_bias_pass = params.friction_in_bias_pass;
 
         let ground_collider = insert_ground(&mut physics, &setup.ground);
-        let bodies = insert_bodies(&mut physics, model, &setup.initial);
+        let bodies = insert_bodies(&mut physics, model, &setup.initial, &setup.initial_slip);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only
         // at the first step; until then the COM is the body origin and the first measurement
@@ -74,7 +78,14 @@ impl World {
             let physics = &mut physics;
             physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
         }
-        let joints = insert_wheel_joints(&mut physics, model, &bodies, params, -g.z);
+        let lateral_stiffness_per_load = setup.lateral_stiffness_per_load;
+        let joints = insert_wheel_joints(
+            &mut physics,
+            model,
+            &bodies,
+            lateral_stiffness_per_load,
+            -g.z,
+        );
 
         let wheel_handles = |side: usize| {
             let w = &model.wheels[side];
@@ -100,7 +111,8 @@ impl World {
             // A cylinder touches along a segment, where one force at one point is not the
             // sliding friction of the patch: Rapier keeps those.
             coulomb_sliding: params.coulomb_sliding && robot.wheel_shape == WheelShape::Ball,
-            lateral_stiffness_per_load: params.lateral_stiffness_per_load,
+            tyre: setup.tyre,
+            lateral_stiffness_per_load,
             applied_friction: [Vec3::ZERO; 2],
             bodies,
             caster_colliders: colliders.caster,
@@ -111,7 +123,34 @@ impl World {
             steps: 0,
         };
         world.settle(SETTLE_TIME);
+        if world.tyre.is_some() {
+            world.set_contact_slip(setup.initial_slip.wheel);
+        }
         world
+    }
+
+    /// Sets each wheel's spin so that its contact point slips at `slip` = R γ̇ − u_i (m/s), at
+    /// the contact the settle found: the soft contact has sunk δ ≈ 0.3 mm, so γ̇ = (u + s)/R
+    /// from the nominal radius would read δ γ̇ / 2 ≈ 4 mm/s less slip there at 1.5 m/s, which a
+    /// tyre law takes for creep. (Rigid tyres start from the nominal radius: their contact
+    /// takes the difference up in the first step.)
+    fn set_contact_slip(&mut self, slip: [f64; 2]) {
+        let chassis = &self.physics.bodies[self.chassis];
+        let forward = chassis.rotation() * self.forward_in_chassis;
+        let heading = Vec3::new(forward.x, forward.y, 0.0).normalize_or(Vec3::X);
+        for (i, slip) in slip.into_iter().enumerate() {
+            let contact = self.contact_point(i);
+            let (axle, _) = self.spin_axis_and_inertia(i);
+            let body = &mut self.physics.bodies[self.wheels[i].body];
+            let lever = contact - body.center_of_mass();
+            // The spin's contribution to the contact's velocity: (γ̇ a) × ρ·h per unit γ̇.
+            let per_spin = axle.cross(lever).dot(heading);
+            if per_spin.abs() > 1e-6 {
+                let missing = -(slip as f32) - body.velocity_at_point(contact).dot(heading);
+                let angvel = body.angvel() + axle * (missing / per_spin);
+                body.set_angvel(angvel, true);
+            }
+        }
     }
 
     /// Lets the robot settle on its contacts at rest for `seconds` before t = 0, then gives its
@@ -148,6 +187,9 @@ impl World {
             bodies[*h].set_angvel(Vec3::ZERO, true);
         }
         for _ in 0..(seconds / self.dt).round() as usize {
+            if let Some(law) = self.tyre {
+                self.apply_tyre_forces(&law, [0.0, 0.0]);
+            }
             self.physics.step_with_events(&self.friction_map, &());
         }
         if brake {
@@ -207,7 +249,9 @@ impl World {
             wheel.add_torque(t, true);
             bodies[self.chassis].add_torque(-t, true);
         }
-        if self.coulomb_sliding {
+        if let Some(law) = self.tyre {
+            self.apply_tyre_forces(&law, torque);
+        } else if self.coulomb_sliding {
             self.apply_sliding_friction(torque);
         }
         if self.lateral_stiffness_per_load > 0.0 {
