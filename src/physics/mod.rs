@@ -8,12 +8,14 @@
 
 mod build;
 mod caster;
+mod compliance;
 mod contact;
 mod convert;
 mod friction;
 mod measure;
 mod params;
 mod sliding;
+mod tyre;
 mod world;
 
 pub use crate::initial::InitialState;
