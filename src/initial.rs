@@ -46,4 +46,6 @@ pub struct InitialSlip {
     pub lateral: f64,
     /// Each wheel's longitudinal slip s_x = R γ̇ − u_i, `[right, left]` (m/s).
     pub wheel: [f64; 2],
+    /// The tyre force each wheel carries in that steady state, robot frame (forward, left) (N).
+    pub forces: [[f64; 2]; 2],
 }

@@ -124,7 +124,13 @@ impl AnalyticModels {
             slip: setup.slip,
             wheels: robot.wheels.clone(),
             twin: start,
-            twin_accel: (0.0, 0.0),
+            // Under a tyre law the twin starts in its steady state, accelerating as it does.
+            twin_accel: if setup.tyre.is_some() {
+                let (u, w, r, d) = (initial.v, slip.lateral, initial.omega, planar.com_offset);
+                (-r * (w + d * r), r * u)
+            } else {
+                (0.0, 0.0)
+            },
             pending: None,
         }
     }

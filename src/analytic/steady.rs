@@ -43,21 +43,24 @@ pub fn initial_slip(setup: &RunSetup) -> InitialSlip {
         (setup.ground.friction()).friction_at(initial.x - s * y, initial.y + c * y)
     });
     let gravity_along = in_body_frame(pull, initial.theta);
-    let residual = |x: &Vector3<f64>| {
-        let (u, w, r) = (initial.v, x[0], initial.omega);
-        let d = params.com_offset;
-        let loads = (setup.loads).at_on_slope(-r * (w + d * r), r * u, gravity_along);
-        let mut spin = [0.0; 2];
-        let mut force = Vector3::zeros();
-        for i in 0..2 {
+    let (u, r, d) = (initial.v, initial.omega, params.com_offset);
+    // The tyre forces at (w, s_R, s_L).
+    let tyres = |x: &Vector3<f64>| {
+        let loads = (setup.loads).at_on_slope(-r * (x[0] + d * r), r * u, gravity_along);
+        [0, 1].map(|i| {
             let ground = u - r * params.wheel_y(i);
             let rolling = ground + x[1 + i];
-            spin[i] = rolling / params.wheel_radius;
-            let sigma = Vector2::new(-x[1 + i], w) / law.reference_speed(rolling, ground);
-            let f = law.force_per_load(sigma, friction[i]) * loads[i];
+            let sigma = Vector2::new(-x[1 + i], x[0]) / law.reference_speed(rolling, ground);
+            law.force_per_load(sigma, friction[i]) * loads[i]
+        })
+    };
+    let residual = |x: &Vector3<f64>| {
+        let mut force = Vector3::zeros();
+        for (i, f) in tyres(x).iter().enumerate() {
             force += Vector3::new(f.x, f.y, -params.wheel_y(i) * f.x);
         }
-        let v = Vector5::new(u, w, r, spin[0], spin[1]);
+        let spin = [0, 1].map(|i| (u - r * params.wheel_y(i) + x[1 + i]) / params.wheel_radius);
+        let v = Vector5::new(u, x[0], r, spin[0], spin[1]);
         let free = params.free_forces(initial.theta, &v, [0.0, 0.0]);
         Vector3::new(free[0], free[1], free[2]) + force
     };
@@ -65,6 +68,7 @@ pub fn initial_slip(setup: &RunSetup) -> InitialSlip {
         Some(x) => InitialSlip {
             lateral: x[0],
             wheel: [x[1], x[2]],
+            forces: tyres(&x).map(|f| [f.x, f.y]),
         },
         None => InitialSlip::default(),
     }

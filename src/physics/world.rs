@@ -127,7 +127,7 @@ impl World {
             dt: params.dt,
             steps: 0,
         };
-        world.settle(SETTLE_TIME);
+        world.settle(SETTLE_TIME, setup.initial.theta, setup.initial_slip.forces);
         if world.tyre.is_some() {
             world.set_contact_slip(setup.initial_slip.wheel);
         }
@@ -169,7 +169,13 @@ impl World {
     /// On ground that pulls the robot along itself (a slope) the wheels' spin is locked while
     /// it settles, as a parked robot's brakes would: free, it rolled 2.4–3.1 cm downhill before
     /// t = 0, while the analytic twin starts at the scene's pose. Level ground needs no brake.
-    fn settle(&mut self, seconds: f64) {
+    ///
+    /// Under a tyre law whose initial motion needs tyre forces `preload` (robot frame at heading
+    /// `theta`, N: a turn's), the settle holds them at the contacts and their sum, opposite, at
+    /// the robot's centre of mass, as the motion's inertial force: the robot stays at rest with
+    /// its loads moved as the turn moves them (braked, as the forces' longitudinal parts would
+    /// spin the wheels), so that the tyres start with the loads they will have.
+    fn settle(&mut self, seconds: f64, theta: f64, preload: [[f64; 2]; 2]) {
         let q = self.physics.bodies[self.chassis].translation();
         let pull = self
             .friction_map
@@ -177,7 +183,11 @@ impl World {
             .terrain()
             .gravity_at(q.x as f64, q.y as f64)
             .0;
-        let brake = pull != [0.0, 0.0];
+        let preload = (self.tyre.is_some() && preload != [[0.0; 2]; 2]).then(|| {
+            let (s, c) = theta.sin_cos();
+            preload.map(|[x, y]| Vec3::new((c * x - s * y) as f32, (s * x + c * y) as f32, 0.0))
+        });
+        let brake = pull != [0.0, 0.0] || preload.is_some();
         if brake {
             self.lock_wheel_spin(true);
         }
@@ -192,10 +202,23 @@ impl World {
             bodies[*h].set_angvel(Vec3::ZERO, true);
         }
         for _ in 0..(seconds / self.dt).round() as usize {
+            // A force at a contact point puts a torque on its wheel, which Rapier keeps until
+            // reset: reset every step, as `step` does.
+            for w in &self.wheels {
+                self.physics.bodies[w.body].reset_torques(false);
+            }
             if let Some(law) = self.tyre {
                 self.apply_tyre_forces(&law, [0.0, 0.0]);
             }
+            if let Some(forces) = preload {
+                self.hold_preload(forces);
+            }
             self.physics.step_with_events(&self.friction_map, &());
+        }
+        if preload.is_some() {
+            let chassis = &mut self.physics.bodies[self.chassis];
+            chassis.reset_forces(true);
+            chassis.reset_torques(true);
         }
         if brake {
             self.lock_wheel_spin(false);
@@ -205,6 +228,23 @@ impl World {
             bodies[*h].set_linvel(linvel, true);
             bodies[*h].set_angvel(angvel, true);
         }
+    }
+
+    /// Adds `forces` (world, N) at the wheels' contact points and their sum, opposite, at the
+    /// robot's centre of mass (on the chassis): no net force or moment about the vertical when
+    /// the forces are a steady turn's, but the roll and pitch moments that move its loads.
+    fn hold_preload(&mut self, forces: [Vec3; 2]) {
+        let com = self.robot_mass_properties().local_com;
+        for (i, force) in forces.iter().enumerate() {
+            let contact = self.contact_point(i);
+            let wheel = &mut self.physics.bodies[self.wheels[i].body];
+            wheel.add_force_at_point(*force, contact, true);
+        }
+        // A force off the body's centre adds a torque too: both are reset every step.
+        let chassis = &mut self.physics.bodies[self.chassis];
+        chassis.reset_forces(false);
+        chassis.reset_torques(false);
+        chassis.add_force_at_point(-(forces[0] + forces[1]), com, true);
     }
 
     /// Locks (or frees) each wheel's spin about its axle, the joints' ANG_X.
