@@ -156,6 +156,39 @@ pub fn shorten(text: &str, max: usize) -> String {
     format!("{head}… ({count} characters)")
 }
 
+/// Deepest element nesting an XML input (a URDF) may have (a robot's is a handful): the XML parser recurses,
+/// and a file nested 100 000 deep would overflow the stack.
+pub(crate) const MAX_XML_DEPTH: usize = 256;
+
+/// The deepest element nesting of an XML text (comments, declarations and CDATA skipped
+/// roughly: enough to bound the parser's recursion).
+pub(crate) fn xml_depth(text: &str) -> usize {
+    let bytes = text.as_bytes();
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let mut i = 0;
+    while let Some(offset) = bytes[i..].iter().position(|b| *b == b'<') {
+        let start = i + offset;
+        let end = bytes[start..]
+            .iter()
+            .position(|b| *b == b'>')
+            .map_or(bytes.len(), |e| start + e);
+        match bytes.get(start + 1) {
+            Some(b'/') => depth = depth.saturating_sub(1),
+            Some(b'?') | Some(b'!') => {}
+            _ if end > 0 && bytes.get(end - 1) == Some(&b'/') => {}
+            _ => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+        }
+        i = end.min(bytes.len());
+        if i >= bytes.len() {
+            break;
+        }
+    }
+    deepest
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,10 +27,11 @@ impl RobotModel {
             problem: UrdfProblem::Read(message),
         };
         let text = crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
-        let depth = xml_depth(&text);
-        if depth > MAX_XML_DEPTH {
+        let depth = crate::input::xml_depth(&text);
+        if depth > crate::input::MAX_XML_DEPTH {
             return Err(read_error(format!(
-                "elements nested {depth} deep, expected at most {MAX_XML_DEPTH}"
+                "elements nested {depth} deep, expected at most {}",
+                crate::input::MAX_XML_DEPTH
             )));
         }
         let robot = urdf_rs::read_from_string(&text)
@@ -98,39 +99,6 @@ impl RobotModel {
 
 /// Smallest mass of a rigid body (kg): lighter, it is taken for massless.
 const MIN_BODY_MASS: f64 = 1e-6;
-
-/// Deepest element nesting a URDF may have (a robot's is a handful): the XML parser recurses,
-/// and a file nested 100 000 deep would overflow the stack.
-const MAX_XML_DEPTH: usize = 256;
-
-/// The deepest element nesting of an XML text (comments, declarations and CDATA skipped
-/// roughly: enough to bound the parser's recursion).
-fn xml_depth(text: &str) -> usize {
-    let bytes = text.as_bytes();
-    let (mut depth, mut deepest) = (0usize, 0usize);
-    let mut i = 0;
-    while let Some(offset) = bytes[i..].iter().position(|b| *b == b'<') {
-        let start = i + offset;
-        let end = bytes[start..]
-            .iter()
-            .position(|b| *b == b'>')
-            .map_or(bytes.len(), |e| start + e);
-        match bytes.get(start + 1) {
-            Some(b'/') => depth = depth.saturating_sub(1),
-            Some(b'?') | Some(b'!') => {}
-            _ if end > 0 && bytes.get(end - 1) == Some(&b'/') => {}
-            _ => {
-                depth += 1;
-                deepest = deepest.max(depth);
-            }
-        }
-        i = end.min(bytes.len());
-        if i >= bytes.len() {
-            break;
-        }
-    }
-    deepest
-}
 
 /// The right wheel is a different joint, to the right of the left one, and both have a radius.
 fn check_wheel_pair(right: &WheelModel, left: &WheelModel) -> Result<(), UrdfProblem> {

@@ -86,6 +86,19 @@ impl Curve {
     }
 }
 
+impl Shape {
+    /// The brush's stiffness-weighted slip w = (C_κ σ_x, C_α σ_y); σ itself for a curve.
+    fn weighted(&self, sigma: Vector2<f64>) -> Vector2<f64> {
+        match *self {
+            Shape::Brush {
+                longitudinal,
+                lateral,
+            } => Vector2::new(longitudinal * sigma.x, lateral * sigma.y),
+            Shape::Burckhardt(_) => sigma,
+        }
+    }
+}
+
 impl Coefficients {
     /// The curve (c1, c2, c3), checked: c1, c2 > 0, c3 ≥ 0, and μ(s) ≥ 0 up to s = 1 (a
     /// curve that went negative would push a sliding wheel along its slip).
@@ -158,11 +171,8 @@ impl TyreLaw {
     /// Either way the force opposes the slip: F·σ ≤ 0.
     pub fn force_per_load(&self, sigma: Vector2<f64>, friction: Friction) -> Vector2<f64> {
         match self.shape {
-            Shape::Brush {
-                longitudinal,
-                lateral,
-            } => {
-                let w = Vector2::new(longitudinal * sigma.x, lateral * sigma.y);
+            Shape::Brush { .. } => {
+                let w = self.shape.weighted(sigma);
                 let size = w.norm();
                 let mu = friction.mu_static;
                 if size == 0.0 || mu <= 0.0 {
@@ -192,13 +202,7 @@ impl TyreLaw {
     /// its peak.
     pub fn is_sliding(&self, sigma: Vector2<f64>, friction: Friction) -> bool {
         match self.shape {
-            Shape::Brush {
-                longitudinal,
-                lateral,
-            } => {
-                let w = Vector2::new(longitudinal * sigma.x, lateral * sigma.y);
-                w.norm() >= 3.0 * friction.mu_static
-            }
+            Shape::Brush { .. } => self.shape.weighted(sigma).norm() >= 3.0 * friction.mu_static,
             Shape::Burckhardt(curve) => sigma.norm() >= curve.peak_slip,
         }
     }
