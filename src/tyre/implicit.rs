@@ -198,7 +198,9 @@ mod tests {
         let (m, n, dt) = (10.0, 35.0, 1e-3);
         let k = Matrix2::identity() / m;
         let contact = TyreContact {
-            free_velocity: Vector2::new(0.0, 0.2),
+            // 2 mm/s: ψ ≈ 0.3, below saturation, where an explicit force would overshoot by
+            // 2 N K dt C / V ≈ 2.1 (the end velocity of the wrong sign).
+            free_velocity: Vector2::new(0.0, 0.002),
             reference_speed: 0.05,
             normal: n,
             friction: DRY,
