@@ -296,3 +296,41 @@ fn a_turn_under_each_law_starts_in_its_steady_state() {
         );
     }
 }
+
+/// The open-loop twin follows the converged physics in the tight turn: fed the physics' torques
+/// from t = 0 it stays within 3 cm of it at 1 s under each law, once the contact solve has
+/// converged (32 substeps). The robot's yaw mode is unstable (COM behind the axle), so any
+/// difference grows; at the default 4 substeps the physics' own discretisation error seeds
+/// 8.2 cm, and the distance shrinks with the substep (8.2, 5.1, 3.2, 1.7 cm at 4, 8, 16, 32):
+/// the twin's figure is the physics' limit, not a tuned agreement.
+#[test]
+fn the_open_loop_twin_follows_the_converged_physics_through_the_tight_turn() {
+    for name in LAWS {
+        let distance_at_1s = |substeps: u32| {
+            let scene = common::scene(
+                "scenes/tight_turn.toml",
+                &[
+                    &format!("tyre.model=\"{name}\""),
+                    &format!("physics.substeps={substeps}"),
+                    "analytic.enabled=true",
+                    "duration=1.0",
+                ],
+            );
+            let model = common::robot(&scene);
+            let mut sim = Simulation::new(&scene, &model);
+            let mut distance = f64::NAN;
+            while let Some(s) = sim.step() {
+                let twin = s.analytic.expect("analytic models on").twin;
+                distance = (twin.x - s.measurement.x).hypot(twin.y - s.measurement.y);
+            }
+            distance
+        };
+        let (coarse, converged) = (distance_at_1s(8), distance_at_1s(32));
+        assert!(
+            converged < 0.03 && converged < coarse,
+            "{name}: twin {:.2} cm from the physics at 1 s at 32 substeps ({:.2} cm at 8)",
+            converged * 100.0,
+            coarse * 100.0
+        );
+    }
+}

@@ -191,6 +191,7 @@ impl World {
         if brake {
             self.lock_wheel_spin(true);
         }
+        let couple = preload.map(|_| self.inertial_couple());
         let bodies = &mut self.physics.bodies;
         let initial: Vec<(Vec3, Vec3)> = self
             .bodies
@@ -210,8 +211,8 @@ impl World {
             if let Some(law) = self.tyre {
                 self.apply_tyre_forces(&law, [0.0, 0.0]);
             }
-            if let Some(forces) = preload {
-                self.hold_preload(forces);
+            if let (Some(forces), Some(couple)) = (preload, couple) {
+                self.hold_preload(forces, couple);
             }
             self.physics.step_with_events(&self.friction_map, &());
         }
@@ -230,10 +231,32 @@ impl World {
         }
     }
 
+    /// The couple (world, N·m) that stands in, at rest, for the rate of change of the robot's
+    /// angular momentum in its initial motion: in a steady turn at yaw rate Ω every body's
+    /// angular momentum L_b = I_b ω_b turns with the robot, dL/dt = Σ Ω × L_b, which the
+    /// contacts must supply. For the wheels this is the gyroscopic moment of their spin,
+    /// Ω I_s (γ̇_R + γ̇_L) ≈ 0.14 N·m in the tight turn: a roll moment that loads the outer
+    /// wheel by ≈ 0.7 N, as the load model's 2 I_w u ω / R term does. Applied as −dL/dt.
+    fn inertial_couple(&self) -> Vec3 {
+        let bodies = &self.physics.bodies;
+        let yaw_rate = bodies[self.chassis].angvel();
+        let rate_of_momentum: Vec3 = (self.bodies.iter())
+            .map(|h| {
+                let b = &bodies[*h];
+                let inertia = (b.mass_properties().local_mprops)
+                    .transform_by(b.position())
+                    .reconstruct_inertia_matrix();
+                yaw_rate.cross(inertia * b.angvel())
+            })
+            .sum();
+        -rate_of_momentum
+    }
+
     /// Adds `forces` (world, N) at the wheels' contact points and their sum, opposite, at the
-    /// robot's centre of mass (on the chassis): no net force or moment about the vertical when
-    /// the forces are a steady turn's, but the roll and pitch moments that move its loads.
-    fn hold_preload(&mut self, forces: [Vec3; 2]) {
+    /// robot's centre of mass (on the chassis), with `couple` (world, N·m) on the chassis: no
+    /// net force or moment about the vertical when the forces are a steady turn's, but the
+    /// roll and pitch moments that move its loads.
+    fn hold_preload(&mut self, forces: [Vec3; 2], couple: Vec3) {
         let com = self.robot_mass_properties().local_com;
         for (i, force) in forces.iter().enumerate() {
             let contact = self.contact_point(i);
@@ -245,6 +268,7 @@ impl World {
         chassis.reset_forces(false);
         chassis.reset_torques(false);
         chassis.add_force_at_point(-(forces[0] + forces[1]), com, true);
+        chassis.add_torque(couple, true);
     }
 
     /// Locks (or frees) each wheel's spin about its axle, the joints' ANG_X.
