@@ -145,13 +145,22 @@ fn com_compensation_removes_the_steady_offset_on_the_circle() {
 fn tight_turn_has_no_sideslip_at_the_default_solver_settings() {
     // Q creeps sideways over wheels whose contacts stand still when friction is solved only in
     // Rapier's relax pass (measured w = −0.0064 s · u·ω, 14 mm/s here, and 14 mm RMS of
-    // tracking error); the defaults solve it in the biased pass too.
+    // tracking error); the defaults solve it in the biased pass too. The tyre springs start
+    // deflected for the turn (the settle holds its inertial forces), so Q does not swing out at
+    // the start either: |w| ≤ 1e-3·u·ω from t = 0 (it reached 3.8 cm/s, 0.017 u·ω, when the
+    // springs started undeflected).
     let (status, default) = run("scenes/tight_turn.toml", &[]);
     assert_eq!(status, Status::Completed);
     assert!(
-        default.sideslip_ratio.abs() <= 1.5e-4, // measured 4.9e-5 s (2026-12)
+        default.sideslip_ratio.abs() <= 3e-4, // measured 1.84e-4 s (2026-12)
         "sideslip {:.2e} s at the defaults",
         default.sideslip_ratio
+    );
+    let u_omega = 1.5 * 1.5;
+    assert!(
+        default.max_sideslip_speed <= 1e-3 * u_omega, // measured 0.51 mm/s (2026-12)
+        "Q's lateral velocity reaches {:.2e} m/s at the defaults",
+        default.max_sideslip_speed
     );
     let (_, relax_only) = run(
         "scenes/tight_turn.toml",

@@ -174,7 +174,9 @@ impl World {
     /// `theta`, N: a turn's), the settle holds them at the contacts and their sum, opposite, at
     /// the robot's centre of mass, as the motion's inertial force: the robot stays at rest with
     /// its loads moved as the turn moves them (braked, as the forces' longitudinal parts would
-    /// spin the wheels), so that the tyres start with the loads they will have.
+    /// spin the wheels), so that the tyres start with the loads they will have. Rigid tyres in a
+    /// turn settle, braked, under each body's d'Alembert force and the couple, so the static
+    /// contacts take the turn's forces and the tyre springs their deflection before t = 0.
     fn settle(&mut self, seconds: f64, theta: f64, preload: [[f64; 2]; 2]) {
         let q = self.physics.bodies[self.chassis].translation();
         let pull = self
@@ -187,7 +189,12 @@ impl World {
             let (s, c) = theta.sin_cos();
             preload.map(|[x, y]| Vec3::new((c * x - s * y) as f32, (s * x + c * y) as f32, 0.0))
         });
-        let brake = pull != [0.0, 0.0] || preload.is_some();
+        // Rigid tyres in an initial motion: each body's d'Alembert force −m_b Ω × v_b, held at
+        // its centre of mass, and the couple, so the static contacts take the turn's forces
+        // (and the tyre springs their deflection) before t = 0.
+        let inertia = (self.tyre.is_none() && self.initial_yaw_rate() != 0.0)
+            .then(|| (self.inertial_forces(), self.inertial_couple()));
+        let brake = pull != [0.0, 0.0] || preload.is_some() || inertia.is_some();
         if brake {
             self.lock_wheel_spin(true);
         }
@@ -201,6 +208,12 @@ impl World {
         for h in &self.bodies {
             bodies[*h].set_linvel(Vec3::ZERO, true);
             bodies[*h].set_angvel(Vec3::ZERO, true);
+        }
+        if let Some((forces, couple)) = &inertia {
+            for (h, force) in self.bodies.iter().zip(forces) {
+                self.physics.bodies[*h].add_force(*force, true);
+            }
+            self.physics.bodies[self.chassis].add_torque(*couple, true);
         }
         for _ in 0..(seconds / self.dt).round() as usize {
             // A force at a contact point puts a torque on its wheel, which Rapier keeps until
@@ -216,10 +229,12 @@ impl World {
             }
             self.physics.step_with_events(&self.friction_map, &());
         }
-        if preload.is_some() {
-            let chassis = &mut self.physics.bodies[self.chassis];
-            chassis.reset_forces(true);
-            chassis.reset_torques(true);
+        if preload.is_some() || inertia.is_some() {
+            for h in &self.bodies {
+                let body = &mut self.physics.bodies[*h];
+                body.reset_forces(true);
+                body.reset_torques(true);
+            }
         }
         if brake {
             self.lock_wheel_spin(false);
@@ -250,6 +265,21 @@ impl World {
             })
             .sum();
         -rate_of_momentum
+    }
+
+    /// The chassis' yaw rate (rad/s) in the initial motion.
+    fn initial_yaw_rate(&self) -> f32 {
+        self.physics.bodies[self.chassis].angvel().z
+    }
+
+    /// Each body's d'Alembert force (world, N) in a steady turn at the chassis' yaw rate Ω:
+    /// −m_b Ω × v_b, v_b the velocity of its centre of mass.
+    fn inertial_forces(&self) -> Vec<Vec3> {
+        let bodies = &self.physics.bodies;
+        let yaw_rate = bodies[self.chassis].angvel();
+        (self.bodies.iter())
+            .map(|h| -bodies[*h].mass() * yaw_rate.cross(bodies[*h].linvel()))
+            .collect()
     }
 
     /// Adds `forces` (world, N) at the wheels' contact points and their sum, opposite, at the
