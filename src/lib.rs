@@ -23,6 +23,7 @@
 // The ports between the boxes, and the rules they share.
 mod artefacts;
 mod initial;
+pub mod law;
 pub mod measurement;
 mod normal_force;
 mod overrides;
@@ -44,6 +45,7 @@ pub mod tyre;
 pub mod metrics;
 mod record;
 pub mod sim;
+pub mod stepping;
 pub mod summary;
 
 // Scenes, runs and studies.
@@ -70,8 +72,9 @@ pub use record::RecordParams;
 pub use record::columns::{Column, columns, columns_with};
 
 // Where a run starts and what it ends with.
+pub use law::{Action, ControlInput, Controller};
 pub use robot::RobotModel;
-pub use runner::{RunOptions, RunReport, run_scene};
+pub use runner::{RunOptions, RunReport, run_scene, run_scene_with};
 pub use sample::{Sample, Status};
 pub use scene::Scene;
 pub use sim::Simulation;

@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context;
 
 use crate::ground::Ground;
+use crate::law::Controller;
 use crate::metrics::{Metrics, SlipComparison};
 use crate::output::{PartialFile, RunLock, commit_run, remove_dead_partials};
 use crate::record::{CsvRecorder, RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
@@ -264,6 +265,19 @@ pub fn run_scene(
     model: &RobotModel,
     options: &RunOptions,
     interrupt: &AtomicBool,
+    on_progress: impl FnMut(Progress),
+) -> anyhow::Result<RunReport> {
+    run_scene_with(scene, model, None, options, interrupt, on_progress)
+}
+
+/// [`run_scene`] with a control law of one's own deciding in place of the built-in controller
+/// (`None`: the built-in one): the same recording, CSV, comparison and summary.
+pub fn run_scene_with(
+    scene: &Scene,
+    model: &RobotModel,
+    controller: Option<Box<dyn Controller>>,
+    options: &RunOptions,
+    interrupt: &AtomicBool,
     mut on_progress: impl FnMut(Progress),
 ) -> anyhow::Result<RunReport> {
     std::fs::create_dir_all(&options.out_dir).with_context(|| {
@@ -282,6 +296,9 @@ pub fn run_scene(
     // and a run that fails leaves them as they were.
 
     let mut sim = Simulation::new(scene, model);
+    if let Some(controller) = controller {
+        sim = sim.with_controller(controller);
+    }
     let mut recorders = Recorders::open(scene, model, sim.ground(), options, &paths)?;
     let total_steps = sim.total_steps();
     let mut metrics = Metrics::new(scene.physics.dt);

@@ -10,8 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::analytic::AnalyticModels;
 use crate::artefacts::Artefacts;
-use crate::control::{Command, Controller};
+use crate::control::{BuiltinController, Command};
 use crate::ground::Ground;
+use crate::law::{Action, ControlInput, Controller};
 use crate::measurement::Measurement;
 use crate::measurement::Side;
 use crate::physics::{PhysicsParams, World};
@@ -25,13 +26,15 @@ use crate::trajectory::Trajectory;
 /// A run of one scene, stepped by [`Simulation::step`] or driven by [`Simulation::run`].
 pub struct Simulation {
     world: World,
-    controller: Controller,
+    controller: BuiltinController,
+    law: Law,
     trajectory: Trajectory,
     analytic: Option<AnalyticModels>,
     physics: PhysicsParams,
     slip: SlipCriterion,
     ground: Arc<Ground>,
     steps_per_control: usize,
+    control_dt: f64,
     total_steps: usize,
     step: usize,
     command: Option<Command>,
@@ -66,7 +69,14 @@ impl Simulation {
         let setup = Self::setup(scene, model);
         Simulation {
             world: World::new(&setup, &scene.robot, &scene.physics),
-            controller: Controller::new(&setup, &scene.controller, &scene.limiter, control_dt),
+            controller: BuiltinController::new(
+                &setup,
+                &scene.controller,
+                &scene.limiter,
+                control_dt,
+            ),
+            law: Law::Builtin,
+            control_dt,
             trajectory: Trajectory::new(&scene.trajectory),
             analytic: scene.analytic.enabled.then(|| {
                 AnalyticModels::new(&setup, &scene.analytic, scene.limiter.paper_normal_force)
@@ -83,6 +93,36 @@ impl Simulation {
             lift_off: [0.0; 2],
             status: None,
         }
+    }
+
+    /// The same run with the law `controller` deciding at every control update in place of
+    /// the built-in controller (which it may still call through its [`Action`]s).
+    pub fn with_controller(mut self, controller: Box<dyn Controller>) -> Self {
+        self.law = Law::User(controller);
+        self
+    }
+
+    /// Holds `action` from the next control update on, in place of the built-in controller
+    /// or a law set by [`Self::with_controller`] (the stepping API's way in).
+    pub fn set_action(&mut self, action: Action) {
+        self.law = Law::Held(action);
+    }
+
+    /// Steps the physics with the torque the last sample decided, if it has not been applied:
+    /// what [`Self::step`] does first. After it, [`Self::observe`] reads the next instant.
+    pub fn advance(&mut self) {
+        if let Some(torque) = self.pending_torque.take() {
+            self.world.step(torque);
+            self.step += 1;
+        }
+    }
+
+    /// The measurement and the reference of the world's current instant, as the next
+    /// [`Self::step`] will see them (it changes nothing).
+    pub fn observe(&self) -> (Measurement, crate::trajectory::Reference) {
+        let measurement = self.world.measure();
+        let reference = self.trajectory.sample(measurement.t, self.reference_theta);
+        (measurement, reference)
     }
 
     /// Physics steps taken so far.
@@ -112,10 +152,7 @@ impl Simulation {
         if self.status.is_some() {
             return None;
         }
-        if let Some(torque) = self.pending_torque.take() {
-            self.world.step(torque);
-            self.step += 1;
-        }
+        self.advance();
         let measurement = self.world.measure();
         let t = measurement.t;
         let reference = self.trajectory.sample(t, self.reference_theta);
@@ -123,7 +160,7 @@ impl Simulation {
         // A non-finite state ends the run before it reaches the controller.
         let finite = measurement.is_finite();
         if (self.step.is_multiple_of(self.steps_per_control) || self.command.is_none()) && finite {
-            self.command = Some(self.controller.update(&measurement, &reference));
+            self.command = Some(self.decide(&measurement, &reference));
         }
         let command = self.command.unwrap_or_default();
         let applied_torque = self.world.motor_torque(command.torque);
@@ -171,6 +208,33 @@ impl Simulation {
             body_poses: self.world.body_poses(),
             last,
         })
+    }
+
+    /// The command of one control update, from the law in charge.
+    fn decide(
+        &mut self,
+        measurement: &Measurement,
+        reference: &crate::trajectory::Reference,
+    ) -> Command {
+        let action = match &mut self.law {
+            Law::Builtin => Action::Builtin,
+            Law::Held(action) => *action,
+            Law::User(law) => law.update(&ControlInput {
+                t: measurement.t,
+                dt: self.control_dt,
+                measurement,
+                reference,
+            }),
+        };
+        match action {
+            Action::Builtin => self.controller.update(measurement, reference),
+            Action::Velocity { v, omega } => {
+                (self.controller).track_velocity(measurement, reference, (v, omega))
+            }
+            Action::Torque(torque) => {
+                BuiltinController::torque_command(measurement, reference, torque)
+            }
+        }
     }
 
     /// Ends the run early.
@@ -231,4 +295,14 @@ impl Simulation {
         }
         Ok(self.status.clone().unwrap_or(Status::Completed))
     }
+}
+
+/// Who decides at a control update.
+enum Law {
+    /// The built-in controller.
+    Builtin,
+    /// An action set from outside, held until replaced (the stepping API).
+    Held(Action),
+    /// A user's law.
+    User(Box<dyn Controller>),
 }

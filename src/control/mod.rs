@@ -114,9 +114,9 @@ pub struct Command {
     pub torque: [f64; 2],
 }
 
-/// The closed-loop controller of a scene.
+/// The built-in closed-loop controller of a scene: backstepping, velocity loop, limiter.
 #[derive(Debug, Clone)]
-pub struct Controller {
+pub struct BuiltinController {
     gains: Gains,
     shaper: CommandShaper,
     velocity_loop: VelocityLoop,
@@ -130,7 +130,7 @@ pub struct Controller {
     dt: f64,
 }
 
-impl Controller {
+impl BuiltinController {
     /// The controller of `setup`'s robot with `params` and `limiter`, its normal loads from
     /// the setup's load model, updated every `dt` seconds.
     pub fn new(
@@ -140,7 +140,7 @@ impl Controller {
         dt: f64,
     ) -> Self {
         let (model, loads) = (setup.model, setup.loads);
-        Controller {
+        BuiltinController {
             gains: params.gains,
             shaper: CommandShaper::new(params.limits),
             velocity_loop: VelocityLoop::new(
@@ -176,9 +176,61 @@ impl Controller {
 
     /// One control update from the measurement and the reference at the same instant.
     pub fn update(&mut self, measurement: &Measurement, reference: &Reference) -> Command {
+        self.update_from(measurement, reference, None)
+    }
+
+    /// One control update with the body-velocity command `velocity` (v, ω) in place of the
+    /// backstepping output: the command limits, velocity loop and limiter as in [`Self::update`].
+    pub fn track_velocity(
+        &mut self,
+        measurement: &Measurement,
+        reference: &Reference,
+        velocity: (f64, f64),
+    ) -> Command {
+        self.update_from(measurement, reference, Some(velocity))
+    }
+
+    /// The command of wheel torques chosen outside the controller (NaN where a stage of the
+    /// built-in controller did not run).
+    pub fn torque_command(
+        measurement: &Measurement,
+        reference: &Reference,
+        torque: [f64; 2],
+    ) -> Command {
+        let m = measurement;
+        let nan = f64::NAN;
+        Command {
+            reference: *reference,
+            error: TrackingError::new(reference, m.x, m.y, m.theta),
+            raw: (nan, nan),
+            velocity: VelocityCommand {
+                v: nan,
+                omega: nan,
+                v_dot: nan,
+                omega_dot: nan,
+            },
+            effort: WheelEffort {
+                e_v: nan,
+                e_omega: nan,
+                force: nan,
+                moment: nan,
+                torque,
+            },
+            bounds: [[f64::NEG_INFINITY, f64::INFINITY]; 2],
+            torque,
+        }
+    }
+
+    fn update_from(
+        &mut self,
+        measurement: &Measurement,
+        reference: &Reference,
+        velocity: Option<(f64, f64)>,
+    ) -> Command {
         let m = measurement;
         let error = TrackingError::new(reference, m.x, m.y, m.theta);
-        let raw = backstepping::kanayama(&self.gains, reference, &error);
+        let raw =
+            velocity.unwrap_or_else(|| backstepping::kanayama(&self.gains, reference, &error));
         let normal_force = self.normal_forces.resolve(m);
         let velocity = if self.limiter_mode == LimiterMode::Ellipse {
             // The friction circle of the two wheels together, as an acceleration budget:
