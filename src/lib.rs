@@ -38,6 +38,7 @@ pub mod control;
 pub mod ground;
 pub mod physics;
 pub mod robot;
+pub mod sensors;
 pub mod trajectory;
 pub mod tyre;
 

@@ -131,6 +131,7 @@ pub fn recording_setup(scene: &Scene) -> RecordingSetup {
         duration: scene.duration,
         start: [scene.initial.x, scene.initial.y],
         analytic: scene.analytic.enabled,
+        sensors: scene.sensors.enabled,
         torque_limits: scene.limiter.mode != crate::control::limiter::LimiterMode::Off,
         params: scene.record.clone(),
     }
@@ -186,6 +187,7 @@ impl Recorders {
                 f.partial(),
                 f.path(),
                 scene.analytic.enabled,
+                scene.sensors.enabled,
             )?),
             None => None,
         };

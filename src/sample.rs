@@ -80,6 +80,8 @@ pub struct Sample {
     pub artefacts: Artefacts,
     /// The analytic models' view of the same instant, when they run.
     pub analytic: Option<AnalyticSample>,
+    /// The sensors' readings and odometry, when `sensors.enabled`.
+    pub sensors: Option<crate::sensors::SensorSample>,
     /// The bodies' world poses, for drawing.
     pub body_poses: BodyPoses,
     /// Whether this is the run's last sample.

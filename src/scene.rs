@@ -20,6 +20,7 @@ use crate::param::{self, ParamError};
 use crate::physics::PhysicsParams;
 use crate::record::RecordParams;
 use crate::robot::RobotSpec;
+use crate::sensors::SensorParams;
 use crate::trajectory::TrajectorySpec;
 use crate::tyre::TyreParams;
 
@@ -73,6 +74,9 @@ pub struct Scene {
     /// The analytic models beside the physics.
     #[serde(default)]
     pub analytic: AnalyticParams,
+    /// What a real robot measures; off: the controller reads the truth.
+    #[serde(default, skip_serializing_if = "SensorParams::is_default")]
+    pub sensors: SensorParams,
 }
 
 impl Scene {
@@ -234,7 +238,7 @@ impl Scene {
                 ),
             ));
         }
-        let tables: [(&str, Result<(), ParamError>); 10] = [
+        let tables: [(&str, Result<(), ParamError>); 11] = [
             ("ground", self.ground.validate()),
             ("robot", self.robot.validate()),
             ("initial", self.initial.validate()),
@@ -245,6 +249,7 @@ impl Scene {
             ("tyre", self.tyre.validate()),
             ("record", self.record.validate()),
             ("analytic", self.analytic.validate()),
+            ("sensors", self.sensors.validate()),
         ];
         for (table, result) in tables {
             result.map_err(|e| at(e.within(table)))?;

@@ -19,6 +19,7 @@ use crate::physics::{PhysicsParams, World};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
 use crate::scene::Scene;
+use crate::sensors::Sensors;
 use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
 use crate::trajectory::Trajectory;
@@ -30,6 +31,7 @@ pub struct Simulation {
     law: Law,
     trajectory: Trajectory,
     analytic: Option<AnalyticModels>,
+    sensors: Option<Sensors>,
     physics: PhysicsParams,
     slip: SlipCriterion,
     ground: Arc<Ground>,
@@ -80,6 +82,14 @@ impl Simulation {
             trajectory: Trajectory::new(&scene.trajectory),
             analytic: scene.analytic.enabled.then(|| {
                 AnalyticModels::new(&setup, &scene.analytic, scene.limiter.paper_normal_force)
+            }),
+            sensors: scene.sensors.enabled.then(|| {
+                Sensors::new(
+                    &scene.sensors,
+                    model.wheel_radius(),
+                    model.half_track(),
+                    scene.physics.dt,
+                )
             }),
             physics: scene.physics.clone(),
             slip: setup.slip,
@@ -159,8 +169,14 @@ impl Simulation {
         self.reference_theta = Some(reference.theta);
         // A non-finite state ends the run before it reaches the controller.
         let finite = measurement.is_finite();
+        let sensors = self.sensors.as_mut().map(|s| s.update(&measurement));
         if (self.step.is_multiple_of(self.steps_per_control) || self.command.is_none()) && finite {
-            self.command = Some(self.decide(&measurement, &reference));
+            // Through the sensors, the controller reads their odometry, not the truth.
+            let seen = match &sensors {
+                Some(s) => Sensors::estimate(&measurement, s),
+                None => measurement,
+            };
+            self.command = Some(self.decide(&seen, &reference));
         }
         let command = self.command.unwrap_or_default();
         let applied_torque = self.world.motor_torque(command.torque);
@@ -205,6 +221,7 @@ impl Simulation {
             }),
             artefacts: Artefacts::of(&measurement, slipping),
             analytic,
+            sensors,
             body_poses: self.world.body_poses(),
             last,
         })

@@ -236,7 +236,7 @@ fn errors_echo_a_long_value_cut_to_a_readable_line() {
         assert_eq!(out.status.code(), Some(2), "{}", head(&err));
         for line in err.lines() {
             assert!(
-                line.len() < 400,
+                line.len() < 480, // the cut value twice and the list of the 13 scene tables
                 "a line of {} bytes: {}…",
                 line.len(),
                 head(line)

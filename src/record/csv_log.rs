@@ -22,11 +22,11 @@ pub struct CsvRecorder {
 impl CsvRecorder {
     /// Creates the file at `path` and writes the header; errors name `name`, the file the table
     /// is for (`path` may be its temporary file).
-    pub fn create(path: &Path, name: &Path, analytic: bool) -> anyhow::Result<Self> {
+    pub fn create(path: &Path, name: &Path, analytic: bool, sensors: bool) -> anyhow::Result<Self> {
         let file =
             File::create(path).with_context(|| format!("cannot create {}", name.display()))?;
         let mut writer = csv::Writer::from_writer(BufWriter::new(file));
-        let columns = columns_with(analytic);
+        let columns = columns_with(analytic, sensors);
         writer
             .write_record(columns.iter().map(Column::header))
             .with_context(|| format!("cannot write {}", name.display()))?;

@@ -3,6 +3,7 @@
 
 mod analytic;
 mod robot;
+mod sensors;
 mod wheel;
 
 use crate::measurement::Side;
@@ -58,8 +59,9 @@ type Spec = (
 );
 
 /// All columns, in CSV order: robot-wide first, then each wheel quantity for right and left;
-/// with `analytic`, the analytic models' columns too.
-pub fn columns_with(analytic: bool) -> Vec<Column> {
+/// with `analytic`, the analytic models' columns too; with `sensors`, the sensors' readings
+/// and odometry.
+pub fn columns_with(analytic: bool, sensors: bool) -> Vec<Column> {
     let mut out = columns();
     if analytic {
         out.extend(expand(analytic::ANALYTIC));
@@ -79,6 +81,21 @@ pub fn columns_with(analytic: bool) -> Vec<Column> {
             accessor: Accessor::Robot(|s| s.analytic.map_or(f64::NAN, |a| a.twin.y)),
             wheel: 0,
         });
+    }
+    if sensors {
+        out.extend(
+            sensors::SENSORS
+                .iter()
+                .map(|&(name, unit, plot, description, accessor)| Column {
+                    name: name.to_string(),
+                    unit,
+                    plot,
+                    description,
+                    accessor,
+                    wheel: 0,
+                }),
+        );
+        out.extend(expand(sensors::SENSOR_WHEEL));
     }
     out
 }

@@ -43,6 +43,8 @@ pub struct RecordingSetup {
     pub start: [f64; 2],
     /// The analytic models run: record their columns and the twin's ghost.
     pub analytic: bool,
+    /// The sensors' readings and odometry are in the samples.
+    pub sensors: bool,
     /// The torque limiter is on: plot its bounds (±∞ otherwise).
     pub torque_limits: bool,
     /// Rate and arrow scale.
@@ -114,7 +116,7 @@ impl RerunRecorder {
         };
         static_scene::log_spokes(&stream, model, &body_entities)?;
 
-        let columns = columns_with(setup.analytic);
+        let columns = columns_with(setup.analytic, setup.sensors);
         let plotted: Vec<usize> = columns
             .iter()
             .enumerate()
