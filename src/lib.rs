@@ -75,7 +75,7 @@ pub use record::columns::{Column, columns, columns_with};
 // Where a run starts and what it ends with.
 pub use law::{Action, ControlInput, Controller};
 pub use robot::RobotModel;
-pub use runner::{RunOptions, RunReport, run_scene, run_scene_with};
+pub use runner::{LawFactory, RunOptions, RunReport, run_scene, run_scene_with};
 pub use sample::{Sample, Status};
 pub use scene::Scene;
 pub use sim::Simulation;

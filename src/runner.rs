@@ -20,6 +20,42 @@ use crate::sim::Simulation;
 use crate::summary::Summary;
 use crate::trajectory::Trajectory;
 
+/// A user's control law for the runs of a study: its name (part of each run's inputs, so that a
+/// sweep keeps only results of the same law) and how to make it for a scene and its robot.
+#[derive(Clone)]
+pub struct LawFactory {
+    /// The law's name, e.g. `traction_control`.
+    pub name: String,
+    make: Arc<MakeLaw>,
+}
+
+/// How a [`LawFactory`] makes its law for one run.
+type MakeLaw = dyn Fn(&Scene, &RobotModel) -> Box<dyn Controller> + Send + Sync;
+
+impl LawFactory {
+    /// The law `name`, made for each run by `make`.
+    pub fn new(
+        name: impl Into<String>,
+        make: impl Fn(&Scene, &RobotModel) -> Box<dyn Controller> + Send + Sync + 'static,
+    ) -> Self {
+        LawFactory {
+            name: name.into(),
+            make: Arc::new(make),
+        }
+    }
+
+    /// The law for one run.
+    pub fn make(&self, scene: &Scene, model: &RobotModel) -> Box<dyn Controller> {
+        (self.make)(scene, model)
+    }
+}
+
+impl std::fmt::Debug for LawFactory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "LawFactory({})", self.name)
+    }
+}
+
 /// What to write, and where.
 #[derive(Debug, Clone)]
 pub struct RunOptions {
@@ -33,6 +69,8 @@ pub struct RunOptions {
     pub spawn: bool,
     /// Write `<scene>.csv`.
     pub csv: bool,
+    /// A control law of the user's in place of the built-in controller (`None`: built in).
+    pub law: Option<LawFactory>,
 }
 
 impl Default for RunOptions {
@@ -43,6 +81,7 @@ impl Default for RunOptions {
             connect: None,
             spawn: false,
             csv: true,
+            law: None,
         }
     }
 }
@@ -269,11 +308,13 @@ pub fn run_scene(
     interrupt: &AtomicBool,
     on_progress: impl FnMut(Progress),
 ) -> anyhow::Result<RunReport> {
-    run_scene_with(scene, model, None, options, interrupt, on_progress)
+    let law = options.law.as_ref().map(|f| f.make(scene, model));
+    run_scene_with(scene, model, law, options, interrupt, on_progress)
 }
 
 /// [`run_scene`] with a control law of one's own deciding in place of the built-in controller
-/// (`None`: the built-in one): the same recording, CSV, comparison and summary.
+/// (`None`: the built-in one; `options.law` is not consulted): the same recording, CSV,
+/// comparison and summary.
 pub fn run_scene_with(
     scene: &Scene,
     model: &RobotModel,

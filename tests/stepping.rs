@@ -94,3 +94,67 @@ fn torque_actions_accelerate_the_robot_as_rolling_without_slip_says() {
         o.measurement.omega
     );
 }
+
+/// A sweep runs a user's law in every run (`RunOptions::law`), keeps its results on a second
+/// run, and runs again for another law: the law's name is part of each run's inputs.
+#[test]
+fn a_sweep_runs_a_users_law_and_resumes_only_for_the_same_law() {
+    use std::path::Path;
+    use std::sync::atomic::AtomicBool;
+    use twmr_sim::experiment::{ExperimentSpec, Outcome, Sweep, Variation};
+    use twmr_sim::{LawFactory, RunOptions};
+
+    let dir = common::temp_dir("law-sweep");
+    let spec = ExperimentSpec::quick(
+        Path::new("scenes/circle.toml"),
+        &["duration=5".into()],
+        vec![Variation {
+            key: "ground.mu".into(),
+            values: vec!["0.2".into(), "0.7".into()],
+        }],
+    );
+    let sweep = Sweep::plan(&spec, dir.path()).expect("plans");
+    let slow = LawFactory::new("half_speed", |_, _| {
+        Box::new(|input: &ControlInput| Action::Velocity {
+            v: input.reference.v * 0.5,
+            omega: input.reference.omega,
+        })
+    });
+    let run = |law: Option<LawFactory>| {
+        let options = RunOptions {
+            rrd: false,
+            csv: false,
+            law,
+            ..RunOptions::default()
+        };
+        let never = AtomicBool::new(false);
+        sweep
+            .run(&options, 1, None, false, &never, |_| {})
+            .expect("runs")
+    };
+    let column = (twmr_sim::metrics::Metrics::headers().iter())
+        .position(|c| c.name == "final_position_error")
+        .expect("a metric");
+    let distance = |o: &Outcome| o.result().expect("a result").metrics[column];
+    let first = run(Some(slow.clone()));
+    assert!(first.iter().all(|o| matches!(o, Outcome::Ran(_))));
+    let again = run(Some(slow));
+    assert!(
+        again.iter().all(|o| matches!(o, Outcome::Kept(_))),
+        "{again:?}"
+    );
+    let builtin = run(None);
+    assert!(
+        builtin.iter().all(|o| matches!(o, Outcome::Ran(_))),
+        "{builtin:?}"
+    );
+    // Half the reference's speed falls behind the built-in law's tracking.
+    for (ours, theirs) in first.iter().zip(&builtin) {
+        assert!(
+            distance(ours) > distance(theirs) + 0.5,
+            "{} {}",
+            distance(ours),
+            distance(theirs)
+        );
+    }
+}

@@ -99,6 +99,7 @@ pub fn run(args: RunArgs, compare: bool) -> anyhow::Result<Exit> {
         connect: args.connect,
         spawn: args.spawn,
         csv: !args.no_csv,
+        law: None,
     };
     let bar = progress_bar(
         scene.total_steps(),

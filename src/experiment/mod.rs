@@ -264,14 +264,19 @@ impl Sweep {
                     if shard.is_some_and(|s| !s.has(i)) {
                         return Outcome::OtherShard;
                     }
-                    if !force && let Some(kept) = kept_result(run, &planned.fingerprint, &options) {
+                    // A user's law is part of a run's inputs.
+                    let fingerprint = match &options.law {
+                        Some(law) => format!("{} law={}", planned.fingerprint, law.name),
+                        None => planned.fingerprint.clone(),
+                    };
+                    if !force && let Some(kept) = kept_result(run, &fingerprint, &options) {
                         on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
                         return Outcome::Kept(kept);
                     }
                     if interrupt.load(Ordering::Relaxed) {
                         return Outcome::NotStarted;
                     }
-                    let outcome = run_one(run, &planned.fingerprint, &options, interrupt);
+                    let outcome = run_one(run, &fingerprint, &options, interrupt);
                     on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
                     outcome
                 })
