@@ -434,7 +434,20 @@ fn commit_outputs(
 /// no files. The same simulation and metrics as [`run_scene`], so its summary is the one
 /// `twmr run --no-rrd --no-csv` writes; a tune scores its candidates with it.
 pub fn score_scene(scene: &Scene, model: &RobotModel, interrupt: &AtomicBool) -> Summary {
+    score_scene_with(scene, model, None, interrupt)
+}
+
+/// [`score_scene`] with a user's law (`None`: the built-in controller).
+pub fn score_scene_with(
+    scene: &Scene,
+    model: &RobotModel,
+    law: Option<&LawFactory>,
+    interrupt: &AtomicBool,
+) -> Summary {
     let mut sim = Simulation::new(scene, model);
+    if let Some(law) = law {
+        sim = sim.with_controller(law.make(scene, model));
+    }
     let mut metrics = Metrics::new(scene.physics.dt);
     let status = sim.run(
         interrupt,

@@ -488,3 +488,38 @@ fn a_tune_name_outside_out_or_a_device_as_tune_file_is_refused() {
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("expected a regular file"), "{stderr}");
 }
+
+/// A user's law is tuned as the built-in one is: a law restating the built-in position law,
+/// made from each candidate's scene (reading its `controller.k2`), gives the built-in tune's
+/// evaluations exactly, in its own folder.
+#[test]
+fn a_users_law_is_tuned_as_the_builtin_one() {
+    use twmr_sim::control::backstepping::{TrackingError, kanayama};
+    use twmr_sim::{Action, ControlInput, LawFactory};
+
+    let dir = temp_dir("law-tune");
+    let path = tune_file(&dir, "one", "", ONE_GAIN);
+    let (_, builtin, _) = tune(&path, &dir.join("builtin"), 2);
+    static UPDATES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let law = LawFactory::new("restated", |scene, _| {
+        let gains = scene.controller.gains;
+        Box::new(move |input: &ControlInput| {
+            UPDATES.fetch_add(1, Ordering::Relaxed);
+            let m = input.measurement;
+            let error = TrackingError::new(input.reference, m.x, m.y, m.theta);
+            let (v, omega) = kanayama(&gains, input.reference, &error);
+            Action::Velocity { v, omega }
+        })
+    });
+    let spec = TuneSpec::load(&path, &[]).unwrap();
+    let ours = Tune::plan(spec, &dir.join("ours")).unwrap().with_law(law);
+    let never = AtomicBool::new(false);
+    let report = ours.run(2, false, &never, |_, _| {}).unwrap();
+    let scores = |e: &[Evaluation]| {
+        e.iter()
+            .map(|e| (e.values.clone(), e.score))
+            .collect::<Vec<_>>()
+    };
+    assert!(UPDATES.load(Ordering::Relaxed) > 0, "the law ran");
+    assert_eq!(scores(&report.evaluations), scores(&builtin));
+}

@@ -28,7 +28,7 @@ use crate::experiment::fingerprint::{
     describe_differences, robot_fingerprint, scene_without_paths,
 };
 use crate::robot::RobotModel;
-use crate::runner::{load_robot, score_scene};
+use crate::runner::{LawFactory, load_robot, score_scene_with};
 use crate::scene::{Overrides, Scene};
 use crate::summary::Summary;
 pub use evaluation::{CaseResult, CaseRun, Evaluation, Evaluator, Feasibility};
@@ -54,8 +54,10 @@ pub struct Tune {
     pub defaults: Vec<f64>,
     cases: Vec<PreparedCase>,
     holdout: Vec<PreparedCase>,
-    /// What `tune.json` holds: the spec and every case's resolved scene.
+    /// What `tune.json` holds: the spec and every case's resolved scene (and a user's law).
     setup: serde_json::Value,
+    /// A user's law in place of the built-in controller.
+    law: Option<LawFactory>,
 }
 
 /// The parameters' values in the cases' scenes, which every case must share: the "default"
@@ -187,10 +189,23 @@ impl Tune {
             cases,
             holdout,
             setup: serde_json::Value::Null,
+            law: None,
             spec,
         };
         let setup = tune.setup()?;
         Ok(Tune { setup, ..tune })
+    }
+
+    /// The same tune with a user's law deciding in every case in place of the built-in
+    /// controller; the parameters are scene keys it reads from the scene it is made for (e.g.
+    /// `controller.k1`). The law's name is part of the tune's setup: a tune resumed with
+    /// another law starts again.
+    pub fn with_law(mut self, law: LawFactory) -> Self {
+        if let Some(setup) = self.setup.as_object_mut() {
+            setup.insert("law".into(), law.name.clone().into());
+        }
+        self.law = Some(law);
+        self
     }
 
     fn bound_values(&self, u: f64) -> Vec<f64> {
@@ -214,7 +229,12 @@ impl Tune {
         interrupt: &AtomicBool,
     ) -> anyhow::Result<Summary> {
         let scene = self.scene_of(case, values)?;
-        Ok(score_scene(&scene, &case.model, interrupt))
+        Ok(score_scene_with(
+            &scene,
+            &case.model,
+            self.law.as_ref(),
+            interrupt,
+        ))
     }
 
     /// Runs the tune on `jobs` threads (0: one per core), resuming from the folder's log
