@@ -2,7 +2,7 @@
 //! many runs in parallel, with one table of their figures of merit, plots drawn from it, and
 //! a markdown table of chosen metrics.
 //!
-//! Each run is the same deterministic [`run_scene`] the CLI's `run` does, on its own thread:
+//! Each run is the same deterministic [`run_scene`](crate::runner::run_scene) the CLI's `run` does, on its own thread:
 //! a run's outputs are bit-identical to `twmr run` with the same overrides. A sweep resumes:
 //! a run whose record and summary are on disk for the same inputs (the resolved scene and the
 //! content of its robot's URDF and meshes, whatever their paths' spelling, [`fingerprint`]) is
@@ -144,7 +144,7 @@ pub struct RunResult {
     pub status: Status,
     /// [`crate::metrics::Metrics::columns`] values, in table order.
     pub metrics: Vec<f64>,
-    /// Its analytic-versus-physics figures ([`table::comparison_of`]); empty without `--compare`.
+    /// Its analytic-versus-physics figures (`table::comparison_of`); empty without `--compare`.
     pub comparison: Vec<f64>,
 }
 

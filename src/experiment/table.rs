@@ -34,7 +34,7 @@ fn comparison_headers() -> Vec<String> {
         .collect()
 }
 
-/// What the table carries of a run's comparison, [`COMPARISON_COLUMNS`] in order, as read
+/// What the table carries of a run's comparison, `COMPARISON_COLUMNS` in order, as read
 /// back from its `.compare.json` (null, no onset, as NaN).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ComparisonFigures {
@@ -60,7 +60,7 @@ impl ComparisonFigures {
         serde_json::from_str(&crate::input::read_document(path).ok()?).ok()
     }
 
-    /// The values in [`comparison_headers`] order, right then left of each.
+    /// The values in `comparison_headers` order, right then left of each.
     pub fn values(&self) -> Vec<f64> {
         [
             self.rms_slip_difference_predict,

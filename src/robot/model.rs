@@ -220,7 +220,7 @@ pub struct CasterModel {
     /// Lowest point of its collision shapes, in the chassis frame (m); a swivel caster's at the
     /// zero position of its joints.
     pub contact_in_chassis: Vector3<f64>,
-    /// The swivel and the caster wheel, when the URDF has them ([`super::caster`]); `None` for
+    /// The swivel and the caster wheel, when the URDF has them (`super::caster`); `None` for
     /// a caster welded to its body (a ball, a skid).
     pub swivel: Option<SwivelCasterModel>,
 }

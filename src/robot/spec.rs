@@ -18,7 +18,7 @@ pub struct RobotSpec {
     /// The joint driving the left wheel (y = +a).
     pub wheel_left_joint: String,
     /// The passive caster's link: a welded caster's (a ball, a skid), or any link of a swivel
-    /// caster's chain (its wheel, its fork, a mount above its swivel: [`super::caster_chain`]).
+    /// caster's chain (its wheel, its fork, a mount above its swivel: `super::caster_chain`).
     pub caster_link: String,
     /// Directories where `package://NAME/...` mesh paths are looked for (each either a package
     /// named NAME or a directory holding packages), relative to the scene file; then the
@@ -38,7 +38,7 @@ pub struct RobotSpec {
     pub caster_friction: f64,
     /// Viscous damping of a swivel caster's swivel c_s (N·m·s/rad): torque −c_s ψ̇. Absent: the
     /// swivel joint's URDF `<dynamics damping>`, else
-    /// [`super::caster::DEFAULT_SWIVEL_DAMPING`]. Only for a swivel caster ([`super::caster`]).
+    /// `super::caster::DEFAULT_SWIVEL_DAMPING`. Only for a swivel caster (`super::caster`).
     pub caster_swivel_damping: Option<f64>,
     /// Coulomb friction of a swivel caster's swivel (N·m). Absent: the swivel joint's URDF
     /// `<dynamics friction>`, else [`super::caster::DEFAULT_SWIVEL_FRICTION`].

@@ -3,7 +3,7 @@
 //! multi-objective evolutionary algorithm (NSGA-II, `moors`) for a Pareto front or by CMA-ES
 //! (`cmaes`) for one weighted score.
 //!
-//! Each evaluation runs the cases as `twmr run` would ([`score_scene`], the same deterministic
+//! Each evaluation runs the cases as `twmr run` would ([`score_scene`](crate::runner::score_scene), the same deterministic
 //! simulation), in parallel. Every evaluation is logged in `evaluations.csv` when its
 //! generation is complete; a tune run again replays its optimizer from the seed and takes the
 //! logged evaluations instead of running them, so an interrupted tune resumes where it

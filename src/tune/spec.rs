@@ -237,7 +237,7 @@ fn default_sigma() -> f64 {
 
 impl OptimizerSpec {
     /// Checks the population and the step (the budget depends on the parameters too:
-    /// [`TuneSpec::check_budget`]); keys relative to `[optimizer]`.
+    /// `TuneSpec::check_budget`); keys relative to `[optimizer]`.
     pub fn validate(&self) -> Result<(), ParamError> {
         if let Some(p) = self.population
             && !(2..=MAX_EVALUATIONS).contains(&p)
