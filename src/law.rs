@@ -27,6 +27,10 @@ pub enum Action {
     /// Wheel torques `[right, left]` (N·m, positive drives forward), applied after the
     /// motors' torque–speed limits only: no command limits, no torque limiter.
     Torque([f64; 2]),
+    /// Wheel torques `[right, left]` (N·m) through the scene's torque limiter (`[limiter]`,
+    /// with no wheel acceleration asked for: `traction` bounds them to ±μNR), then the motors'
+    /// limits. With `limiter.mode = "off"` the same as [`Action::Torque`].
+    LimitedTorque([f64; 2]),
 }
 
 /// What a law sees at one control update.

@@ -251,6 +251,9 @@ impl Simulation {
             Action::Torque(torque) => {
                 BuiltinController::torque_command(measurement, reference, torque)
             }
+            Action::LimitedTorque(torque) => {
+                (self.controller).limit_torque(measurement, reference, torque)
+            }
         }
     }
 

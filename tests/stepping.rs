@@ -158,3 +158,43 @@ fn a_sweep_runs_a_users_law_and_resumes_only_for_the_same_law() {
         );
     }
 }
+
+/// Torques through the limiter: on ice with the `traction` limiter, a 2 N·m request is cut to
+/// the μNR the contact carries and the wheels keep their grip; the same request unlimited
+/// spins them.
+#[test]
+fn limited_torque_actions_stay_within_the_traction_the_ground_carries() {
+    let overrides = [
+        "duration=1.0",
+        "ground.mu=0.1",
+        "ground.patches=[]",
+        "limiter.mode=\"traction\"",
+    ];
+    let run = |action: Action| {
+        let scene = common::scene("scenes/slip_step.toml", &overrides);
+        let model = common::robot(&scene);
+        let r = model.wheel_radius();
+        let mut sim = Sim::new(scene).expect("scene runs");
+        let mut worst_excess: f64 = f64::NEG_INFINITY;
+        while sim.status().is_none() {
+            sim.step(action);
+            let s = sim.last_sample().expect("a step");
+            for i in 0..2 {
+                let w = &s.measurement.wheels[i];
+                let limit = w.surface_mu * w.normal_force * r;
+                worst_excess = worst_excess.max(s.command.torque[i].abs() - limit);
+            }
+        }
+        let slip = sim.metrics().slip_time;
+        (worst_excess, slip[0] + slip[1])
+    };
+    let (excess, limited_slip) = run(Action::LimitedTorque([2.0, 2.0]));
+    let (_, raw_slip) = run(Action::Torque([2.0, 2.0]));
+    println!(
+        "limited: {excess:.4} N·m over μNR, {limited_slip:.3} s of slip; unlimited {raw_slip:.3} s"
+    );
+    assert!(
+        excess < 0.02 && limited_slip < 0.05 && raw_slip > 1.5,
+        "limited: {excess:.3} N·m over μNR, {limited_slip:.3} s of slip; unlimited: {raw_slip:.3} s"
+    );
+}

@@ -221,6 +221,31 @@ impl BuiltinController {
         }
     }
 
+    /// [`Self::torque_command`] through the limiter, for a command that asks for no wheel
+    /// acceleration of its own.
+    pub fn limit_torque(
+        &self,
+        measurement: &Measurement,
+        reference: &Reference,
+        torque: [f64; 2],
+    ) -> Command {
+        let m = measurement;
+        let normal_force = self.normal_forces.resolve(m);
+        let mut command = Self::torque_command(m, reference, torque);
+        for i in 0..2 {
+            let input = WheelLimitInput {
+                mu: self.assumed_mu.unwrap_or(m.wheels[i].surface_mu),
+                normal_force: normal_force[i],
+                spin_acceleration: 0.0,
+            };
+            command.bounds[i] = limiter::bounds(self.limiter_mode, &self.wheels[i], &input);
+            command.torque[i] = torque[i]
+                .max(command.bounds[i][0])
+                .min(command.bounds[i][1]);
+        }
+        command
+    }
+
     fn update_from(
         &mut self,
         measurement: &Measurement,
