@@ -38,7 +38,7 @@ pub enum YawSource {
 }
 
 /// The sensors' parameters (`[sensors]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorParams {
     /// Simulate the sensors and feed the controller their odometry (false: ground truth).
@@ -175,7 +175,7 @@ impl Sensors {
             accel_bias: [params.accel_bias; 2],
             last_velocity: None,
             odometry: None,
-            params: params.clone(),
+            params: *params,
         }
     }
 
@@ -185,7 +185,7 @@ impl Sensors {
 
     /// The readings at the instant of `m` (the truth), one step after the last call.
     pub fn update(&mut self, m: &Measurement) -> SensorSample {
-        let (dt, p) = (self.dt, self.params.clone());
+        let (dt, p) = (self.dt, self.params);
         let first = self.measured_angle.is_none();
         if !first {
             for i in 0..2 {

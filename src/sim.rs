@@ -41,6 +41,8 @@ pub struct Simulation {
     step: usize,
     command: Option<Command>,
     pending_torque: Option<[f64; 2]>,
+    /// What [`Self::observe`] read of the current instant, for the next step to reuse.
+    observed: Option<(Measurement, crate::trajectory::Reference)>,
     reference_theta: Option<f64>,
     lift_off: [f64; 2],
     status: Option<Status>,
@@ -99,6 +101,7 @@ impl Simulation {
             step: 0,
             command: None,
             pending_torque: None,
+            observed: None,
             reference_theta: None,
             lift_off: [0.0; 2],
             status: None,
@@ -124,14 +127,19 @@ impl Simulation {
         if let Some(torque) = self.pending_torque.take() {
             self.world.step(torque);
             self.step += 1;
+            self.observed = None;
         }
     }
 
     /// The measurement and the reference of the world's current instant, as the next
-    /// [`Self::step`] will see them (it changes nothing).
-    pub fn observe(&self) -> (Measurement, crate::trajectory::Reference) {
+    /// [`Self::step`] will see them (which then reuses them rather than measuring again).
+    pub fn observe(&mut self) -> (Measurement, crate::trajectory::Reference) {
+        if let Some(observed) = self.observed {
+            return observed;
+        }
         let measurement = self.world.measure();
         let reference = self.trajectory.sample(measurement.t, self.reference_theta);
+        self.observed = Some((measurement, reference));
         (measurement, reference)
     }
 
@@ -163,9 +171,9 @@ impl Simulation {
             return None;
         }
         self.advance();
-        let measurement = self.world.measure();
+        let (measurement, reference) = self.observe();
+        self.observed = None;
         let t = measurement.t;
-        let reference = self.trajectory.sample(t, self.reference_theta);
         self.reference_theta = Some(reference.theta);
         // A non-finite state ends the run before it reaches the controller.
         let finite = measurement.is_finite();

@@ -72,8 +72,8 @@ impl Sim {
     /// A loaded scene, reset (its robot read from the scene's URDF).
     pub fn new(scene: Scene) -> anyhow::Result<Sim> {
         let model = load_robot(&scene)?;
-        let sim = Simulation::new(&scene, &model);
-        let observation = observe(&sim);
+        let mut sim = Simulation::new(&scene, &model);
+        let observation = observe(&mut sim);
         Ok(Sim {
             metrics: Metrics::new(scene.physics.dt),
             scene,
@@ -89,7 +89,7 @@ impl Sim {
         self.sim = Simulation::new(&self.scene, &self.model);
         self.metrics = Metrics::new(self.scene.physics.dt);
         self.last = None;
-        self.observation = observe(&self.sim);
+        self.observation = observe(&mut self.sim);
         &self.observation
     }
 
@@ -101,7 +101,7 @@ impl Sim {
             self.metrics.add(&sample);
             self.last = Some(sample);
             self.sim.advance();
-            self.observation = observe(&self.sim);
+            self.observation = observe(&mut self.sim);
         }
         &self.observation
     }
@@ -147,7 +147,7 @@ impl Sim {
     }
 }
 
-fn observe(sim: &Simulation) -> Observation {
+fn observe(sim: &mut Simulation) -> Observation {
     let (measurement, reference) = sim.observe();
     Observation {
         t: measurement.t,

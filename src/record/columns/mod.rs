@@ -83,21 +83,24 @@ pub fn columns_with(analytic: bool, sensors: bool) -> Vec<Column> {
         });
     }
     if sensors {
-        out.extend(
-            sensors::SENSORS
-                .iter()
-                .map(|&(name, unit, plot, description, accessor)| Column {
-                    name: name.to_string(),
-                    unit,
-                    plot,
-                    description,
-                    accessor,
-                    wheel: 0,
-                }),
-        );
+        out.extend(robot_wide(sensors::SENSORS));
         out.extend(expand(sensors::SENSOR_WHEEL));
     }
     out
+}
+
+/// Robot-wide columns, one per spec.
+fn robot_wide(specs: &[Spec]) -> Vec<Column> {
+    (specs.iter())
+        .map(|&(name, unit, plot, description, accessor)| Column {
+            name: name.to_string(),
+            unit,
+            plot,
+            description,
+            accessor,
+            wheel: 0,
+        })
+        .collect()
 }
 
 fn expand(specs: &[Spec]) -> Vec<Column> {
@@ -119,17 +122,7 @@ fn expand(specs: &[Spec]) -> Vec<Column> {
 
 /// All columns, in CSV order: robot-wide first, then each wheel quantity for right and left.
 pub fn columns() -> Vec<Column> {
-    let mut out: Vec<Column> = robot::ROBOT
-        .iter()
-        .map(|&(name, unit, plot, description, accessor)| Column {
-            name: name.to_string(),
-            unit,
-            plot,
-            description,
-            accessor,
-            wheel: 0,
-        })
-        .collect();
+    let mut out = robot_wide(robot::ROBOT);
     out.extend(expand(wheel::WHEEL));
     out
 }
