@@ -43,6 +43,7 @@ pub mod trajectory;
 pub mod tyre;
 
 // The loop and its observers.
+pub mod batch;
 pub mod metrics;
 mod record;
 pub mod sim;

@@ -66,6 +66,14 @@ enum Command {
         /// With --vary: the table to write (steps/s, real-time factor and figures of merit).
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
+        /// Robot-steps/s of K robots in one world for each K given, e.g. --batch 1,4,16,64,256.
+        #[arg(
+            long,
+            value_name = "K,...",
+            value_delimiter = ',',
+            conflicts_with = "csv"
+        )]
+        batch: Vec<usize>,
     },
     /// Check a scene and its URDF without running it (for scripts and editors): exit 0 and the
     /// resolved robot, or exit 2 and the error.
@@ -123,7 +131,8 @@ fn run(command: Command) -> anyhow::Result<cli::Exit> {
             repeat,
             variations,
             csv,
-        } => cli::run::bench(&scene, &set, repeat, &variations, csv.as_deref()),
+            batch,
+        } => cli::run::bench(&scene, &set, repeat, &variations, csv.as_deref(), &batch),
         Command::Check { scene, set } => cli::run::check(&scene, &set),
         Command::Plot(args) => cli::run::plot(args),
     }

@@ -68,13 +68,25 @@ impl Simulation {
     /// Sets up the world, controller and (if the scene asks) the analytic models of a scene,
     /// for the robot `model` (loaded once from the scene's URDF), from one [`RunSetup`].
     pub fn new(scene: &Scene, model: &RobotModel) -> Self {
+        let setup = Self::setup(scene, model);
+        let world = World::new(&setup, &scene.robot, &scene.physics);
+        Self::with_world(scene, model, &setup, world)
+    }
+
+    /// The run of `scene` from `setup` ([`Self::setup`]) in `world`, built from it (in a batch,
+    /// one robot of a shared world: [`crate::batch`]).
+    pub(crate) fn with_world(
+        scene: &Scene,
+        model: &RobotModel,
+        setup: &RunSetup,
+        world: World,
+    ) -> Self {
         let steps_per_control = scene.steps_per_control();
         let control_dt = scene.physics.dt * steps_per_control as f64;
-        let setup = Self::setup(scene, model);
         Simulation {
-            world: World::new(&setup, &scene.robot, &scene.physics),
+            world,
             controller: BuiltinController::new(
-                &setup,
+                setup,
                 &scene.controller,
                 &scene.limiter,
                 control_dt,
@@ -83,7 +95,7 @@ impl Simulation {
             control_dt,
             trajectory: Trajectory::new(&scene.trajectory),
             analytic: scene.analytic.enabled.then(|| {
-                AnalyticModels::new(&setup, &scene.analytic, scene.limiter.paper_normal_force)
+                AnalyticModels::new(setup, &scene.analytic, scene.limiter.paper_normal_force)
             }),
             sensors: scene.sensors.enabled.then(|| {
                 Sensors::new(
@@ -95,7 +107,7 @@ impl Simulation {
             }),
             physics: scene.physics.clone(),
             slip: setup.slip,
-            ground: setup.ground,
+            ground: setup.ground.clone(),
             steps_per_control,
             total_steps: scene.total_steps(),
             step: 0,
@@ -111,8 +123,13 @@ impl Simulation {
     /// The same run with the law `controller` deciding at every control update in place of
     /// the built-in controller (which it may still call through its [`Action`]s).
     pub fn with_controller(mut self, controller: Box<dyn Controller>) -> Self {
-        self.law = Law::User(controller);
+        self.set_controller(controller);
         self
+    }
+
+    /// [`Self::with_controller`] in place.
+    pub fn set_controller(&mut self, controller: Box<dyn Controller>) {
+        self.law = Law::User(controller);
     }
 
     /// Holds `action` from the next control update on, in place of the built-in controller
@@ -126,6 +143,31 @@ impl Simulation {
     pub fn advance(&mut self) {
         if let Some(torque) = self.pending_torque.take() {
             self.world.step(torque);
+            self.step += 1;
+            self.observed = None;
+        }
+    }
+
+    /// The robot's world (in a batch, lent the shared Rapier world around each use).
+    pub(crate) fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    /// In a batch, what [`Self::advance`] does before the shared physics step: applies the
+    /// torque the last sample decided. Whether there was one (the run goes on).
+    pub(crate) fn apply_pending(&mut self) -> bool {
+        match self.pending_torque {
+            Some(torque) => {
+                self.world.apply(torque);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// In a batch, what [`Self::advance`] does after the shared physics step.
+    pub(crate) fn stepped(&mut self) {
+        if self.status.is_none() && self.pending_torque.take().is_some() {
             self.step += 1;
             self.observed = None;
         }
@@ -171,6 +213,15 @@ impl Simulation {
             return None;
         }
         self.advance();
+        self.sample_now()
+    }
+
+    /// Measures, controls (when due) and checks the world's current instant: [`Self::step`]
+    /// after its physics step. `None` once the run has ended.
+    pub(crate) fn sample_now(&mut self) -> Option<Sample> {
+        if self.status.is_some() {
+            return None;
+        }
         let (measurement, reference) = self.observe();
         self.observed = None;
         let t = measurement.t;

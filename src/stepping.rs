@@ -27,6 +27,7 @@ use std::path::Path;
 
 use anyhow::Context;
 
+use crate::batch::BatchSimulation;
 use crate::law::Action;
 use crate::measurement::Measurement;
 use crate::metrics::Metrics;
@@ -153,5 +154,167 @@ fn observe(sim: &mut Simulation) -> Observation {
         t: measurement.t,
         measurement,
         reference,
+    }
+}
+
+/// Many scenes stepped from outside at once, their robots in one world
+/// ([`crate::batch`]): vectorised stepping, one [`Action`] per run and one [`Observation`]
+/// back. A run that has ended keeps its last observation and ignores its actions.
+///
+/// ```no_run
+/// use twmr_sim::{Action, Scene, stepping::SimBatch};
+///
+/// let scenes = (1..=8)
+///     .map(|i| Scene::load("scenes/circle.toml".as_ref(), &[format!("ground.mu={}", 0.1 * i as f64)]))
+///     .collect::<Result<Vec<_>, _>>()?;
+/// let mut batch = SimBatch::new(scenes)?;
+/// while !batch.finished() {
+///     let actions: Vec<Action> = batch
+///         .observations()
+///         .iter()
+///         .map(|o| Action::Velocity { v: o.reference.v, omega: o.reference.omega })
+///         .collect();
+///     batch.step(&actions);
+/// }
+/// # Ok::<(), anyhow::Error>(())
+/// ```
+pub struct SimBatch {
+    scenes: Vec<Scene>,
+    models: Vec<RobotModel>,
+    batch: BatchSimulation,
+    metrics: Vec<Metrics>,
+    observations: Vec<Observation>,
+    last: Vec<Option<Sample>>,
+}
+
+impl SimBatch {
+    /// The loaded `scenes` in one world, reset (each robot read from its scene's URDF). They
+    /// must step alike: one dt, substeps, solver settings and gravity.
+    pub fn new(scenes: Vec<Scene>) -> anyhow::Result<SimBatch> {
+        let models = (scenes.iter())
+            .map(load_robot)
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let mut sims = SimBatch {
+            batch: Self::build(&scenes, &models)?,
+            metrics: Vec::new(),
+            observations: Vec::new(),
+            last: Vec::new(),
+            scenes,
+            models,
+        };
+        sims.start();
+        Ok(sims)
+    }
+
+    fn build(scenes: &[Scene], models: &[RobotModel]) -> anyhow::Result<BatchSimulation> {
+        let runs: Vec<(&Scene, &RobotModel)> = scenes.iter().zip(models).collect();
+        Ok(BatchSimulation::new(&runs)?)
+    }
+
+    fn start(&mut self) {
+        let n = self.scenes.len();
+        self.metrics = (self.scenes.iter())
+            .map(|s| Metrics::new(s.physics.dt))
+            .collect();
+        self.last = vec![None; n];
+        self.observations = (0..n)
+            .map(|k| {
+                let (measurement, reference) = self.batch.observe(k).expect("a new run goes on");
+                Observation {
+                    t: measurement.t,
+                    measurement,
+                    reference,
+                }
+            })
+            .collect();
+    }
+
+    /// Starts every run again from its initial state (the same as a new `SimBatch`).
+    pub fn reset(&mut self) -> &[Observation] {
+        self.batch = Self::build(&self.scenes, &self.models).expect("built once already");
+        self.start();
+        &self.observations
+    }
+
+    /// Applies `actions[k]` to run `k` over one physics step (every run at once) and returns
+    /// the observations after it. `actions` has one action per run.
+    pub fn step(&mut self, actions: &[Action]) -> &[Observation] {
+        assert_eq!(
+            actions.len(),
+            self.scenes.len(),
+            "SimBatch::step: one action per run"
+        );
+        for (k, action) in actions.iter().enumerate() {
+            self.batch.set_action(k, *action);
+        }
+        let never = std::sync::atomic::AtomicBool::new(false);
+        let (metrics, last) = (&mut self.metrics, &mut self.last);
+        self.batch.step(&never, |k, sample| {
+            metrics[k].add(sample);
+            last[k] = Some(sample.clone());
+            std::ops::ControlFlow::Continue(())
+        });
+        for k in 0..self.scenes.len() {
+            let observed = self.batch.observe(k).or_else(|| {
+                let s = self.last[k].as_ref()?;
+                Some((s.measurement, s.reference))
+            });
+            if let Some((measurement, reference)) = observed {
+                self.observations[k] = Observation {
+                    t: measurement.t,
+                    measurement,
+                    reference,
+                };
+            }
+        }
+        &self.observations
+    }
+
+    /// Every run's current observation.
+    pub fn observations(&self) -> &[Observation] {
+        &self.observations
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.scenes.len()
+    }
+
+    /// Whether the batch has no runs (never: [`Self::new`] refuses).
+    pub fn is_empty(&self) -> bool {
+        self.scenes.is_empty()
+    }
+
+    /// Whether every run has ended.
+    pub fn finished(&self) -> bool {
+        self.batch.finished()
+    }
+
+    /// How run `k` ended, or `None` while it goes on.
+    pub fn status(&self, k: usize) -> Option<&Status> {
+        self.batch.sim(k).status()
+    }
+
+    /// The figures of merit of run `k`'s steps so far.
+    pub fn metrics(&self, k: usize) -> &Metrics {
+        &self.metrics[k]
+    }
+
+    /// The full sample of run `k`'s last step.
+    pub fn last_sample(&self, k: usize) -> Option<&Sample> {
+        self.last[k].as_ref()
+    }
+
+    /// The summary of run `k`'s steps so far, as `twmr run` writes it.
+    pub fn summary(&self, k: usize) -> Summary {
+        let status = self.status(k).cloned().unwrap_or(Status::Interrupted);
+        let steps = self.batch.sim(k).steps_taken();
+        Summary::new(
+            &self.scenes[k],
+            &self.models[k],
+            status,
+            steps,
+            self.metrics[k].clone(),
+        )
     }
 }

@@ -53,6 +53,19 @@ impl JobsArgs {
     }
 }
 
+/// Most runs `--batch` may put in one world.
+const MAX_BATCH: usize = 4096;
+
+/// `--batch K`: 1 ≤ K ≤ [`MAX_BATCH`]; else bad input.
+pub fn checked_batch(batch: usize) -> anyhow::Result<usize> {
+    if !(1..=MAX_BATCH).contains(&batch) {
+        return Err(bad_input(format!(
+            "--batch {batch}: expected 1 to {MAX_BATCH} runs per world (1: each run alone)"
+        )));
+    }
+    Ok(batch)
+}
+
 /// How a command that ran ended: the exit code's policy, in one place. Bad input (a scene,
 /// a URDF, an argument, an output path, a run another process is writing) is an error that
 /// exits 2, as clap does for bad arguments ([`exit_code_of_error`]).

@@ -190,7 +190,20 @@ pub fn bench(
     repeat: usize,
     variations: &[String],
     csv: Option<&Path>,
+    batch: &[usize],
 ) -> anyhow::Result<Exit> {
+    if !batch.is_empty() {
+        for k in batch {
+            super::checked_batch(*k)?;
+        }
+        let scene = input(Scene::load(scene, &set.overrides))?;
+        let model = input(load_robot(&scene))?;
+        print!(
+            "{}",
+            twmr_sim::bench::bench_batch(&scene, &model, batch, repeat)?
+        );
+        return Ok(Exit::Success);
+    }
     if let Some(csv) = csv {
         // Before minutes of measuring: a path that cannot take the table fails now.
         input(twmr_sim::output::output_target(csv))?;

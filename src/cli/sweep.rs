@@ -50,6 +50,10 @@ pub struct SweepArgs {
     /// Run every run again, even those whose results are there.
     #[arg(long)]
     pub force: bool,
+    /// Step K runs at once in one world (many robots per core; `docs/batch.md`). 1: each
+    /// run alone, bit-identical to `twmr run`.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub batch: usize,
     /// Run only every N-th run, starting at I (0 ≤ I < N), e.g. for a Slurm job array:
     /// --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT. Join with `sweep merge`.
     #[arg(long, value_name = "I/N")]
@@ -117,6 +121,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<Exit> {
         .transpose()?;
     let sweep = input(Sweep::plan(&spec, &args.out.out))?;
     let jobs = args.jobs.checked()?;
+    let batch = super::checked_batch(args.batch)?;
     let mine = (0..sweep.runs.len())
         .filter(|&i| shard.is_none_or(|s| s.has(i)))
         .count();
@@ -142,9 +147,10 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<Exit> {
         rrd: args.rrd,
         ..RunOptions::default()
     };
-    let outcomes = sweep.run(&options, jobs, shard, args.force, &interrupt, |n| {
-        bar.set_position(n as u64)
-    })?;
+    let outcomes =
+        sweep.run_batched(&options, jobs, batch, shard, args.force, &interrupt, |n| {
+            bar.set_position(n as u64)
+        })?;
     bar.finish_and_clear();
     let (written, warnings) = sweep.write_outputs(&outcomes, shard)?;
     for w in &warnings {

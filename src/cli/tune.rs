@@ -29,6 +29,10 @@ pub struct TuneArgs {
     /// Use this optimizer instead of the file's optimizer.method: nsga2 or cmaes.
     #[arg(long, value_name = "METHOD")]
     pub method: Option<String>,
+    /// Step K runs of a generation at once in one world (NSGA-II; docs/batch.md). 1: each
+    /// run alone.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub batch: usize,
 }
 
 /// The tune the arguments describe: the file's, with `--set`, `--method`, `--evaluations`.
@@ -40,7 +44,8 @@ fn plan(args: &TuneArgs) -> anyhow::Result<Tune> {
     if let Some(n) = args.evaluations {
         input(spec.set_evaluations(n))?;
     }
-    input(Tune::plan(spec, &args.out.out))
+    let batch = super::checked_batch(args.batch)?;
+    Ok(input(Tune::plan(spec, &args.out.out))?.with_batch(batch))
 }
 
 /// `tune`: runs the tune (resuming), then writes its results. Exit 130 if interrupted, 1 if

@@ -35,7 +35,7 @@ use crate::sample::Status;
 use crate::scene::Scene;
 use fingerprint::describe_differences;
 pub use merge::merge;
-use record::{kept_result, run_one};
+use record::{kept_result, run_batch_of, run_one};
 pub use spec::{Axis, ExperimentSpec, PlotRequest, Variation, VariationError};
 pub use table::{
     ComparisonFigures, check_metrics, markdown_table, result_of, significant, write_table,
@@ -240,20 +240,7 @@ impl Sweep {
         interrupt: &AtomicBool,
         on_done: impl Fn(usize) + Sync,
     ) -> anyhow::Result<Vec<Outcome>> {
-        std::fs::create_dir_all(&self.dir)
-            .with_context(|| format!("cannot create {}", self.dir.display()))?;
-        write_atomically(
-            &self.dir.join("sweep.json"),
-            serde_json::to_string_pretty(&self.plan)?,
-        )?;
-        let options = RunOptions {
-            out_dir: self.dir.clone(),
-            ..options.clone()
-        };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs)
-            .build()
-            .context("cannot start the worker threads")?;
+        let (options, pool) = self.prepare(options, jobs)?;
         let done = AtomicUsize::new(0);
         Ok(pool.install(|| {
             self.runs
@@ -282,6 +269,93 @@ impl Sweep {
                 })
                 .collect()
         }))
+    }
+
+    /// [`Self::run`] with the runs stepped `batch` at a time in one world
+    /// ([`crate::batch`]; 1: each alone, as `run`). A batch is made of consecutive runs of this
+    /// shard that can share a world ([`crate::runner::batches`]), so a run's batch, and with it
+    /// its result, depends on the plan, the shard and `batch` only, not on `jobs`. A batch
+    /// with any run to do is run whole again, its kept runs with it (they come out the same).
+    #[allow(clippy::too_many_arguments)]
+    pub fn run_batched(
+        &self,
+        options: &RunOptions,
+        jobs: usize,
+        batch: usize,
+        shard: Option<Shard>,
+        force: bool,
+        interrupt: &AtomicBool,
+        on_done: impl Fn(usize) + Sync,
+    ) -> anyhow::Result<Vec<Outcome>> {
+        if batch <= 1 {
+            return self.run(options, jobs, shard, force, interrupt, on_done);
+        }
+        let (options, pool) = self.prepare(options, jobs)?;
+        let mine: Vec<usize> = (0..self.runs.len())
+            .filter(|&i| shard.is_none_or(|s| s.has(i)))
+            .collect();
+        let scenes: Vec<&Scene> = mine.iter().map(|&i| &self.runs[i].scene).collect();
+        let chunks: Vec<Vec<usize>> = crate::runner::batches(&scenes, batch)
+            .into_iter()
+            .map(|c| c.into_iter().map(|j| mine[j]).collect())
+            .collect();
+        let done = AtomicUsize::new(0);
+        let fingerprints: Vec<String> = (self.plan.runs.iter())
+            .map(|planned| {
+                let law = options.law.as_ref().map(|l| format!(" law={}", l.name));
+                format!(
+                    "{}{} batch={batch}",
+                    planned.fingerprint,
+                    law.unwrap_or_default()
+                )
+            })
+            .collect();
+        let finished: Vec<Vec<(usize, Outcome)>> = pool.install(|| {
+            chunks
+                .par_iter()
+                .map(|chunk| {
+                    let members: Vec<(&SweepRun, &str)> = (chunk.iter())
+                        .map(|&i| (&self.runs[i], fingerprints[i].as_str()))
+                        .collect();
+                    let outcomes = run_batch_of(&members, &options, force, interrupt);
+                    let n = outcomes
+                        .iter()
+                        .filter(|o| **o != Outcome::NotStarted)
+                        .count();
+                    on_done(done.fetch_add(n, Ordering::Relaxed) + n);
+                    chunk.iter().copied().zip(outcomes).collect()
+                })
+                .collect()
+        });
+        let mut outcomes = vec![Outcome::OtherShard; self.runs.len()];
+        for (i, outcome) in finished.into_iter().flatten() {
+            outcomes[i] = outcome;
+        }
+        Ok(outcomes)
+    }
+
+    /// The sweep's folder with its plan written, `options` writing into it, and the pool of
+    /// `jobs` threads.
+    fn prepare(
+        &self,
+        options: &RunOptions,
+        jobs: usize,
+    ) -> anyhow::Result<(RunOptions, rayon::ThreadPool)> {
+        std::fs::create_dir_all(&self.dir)
+            .with_context(|| format!("cannot create {}", self.dir.display()))?;
+        write_atomically(
+            &self.dir.join("sweep.json"),
+            serde_json::to_string_pretty(&self.plan)?,
+        )?;
+        let options = RunOptions {
+            out_dir: self.dir.clone(),
+            ..options.clone()
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs)
+            .build()
+            .context("cannot start the worker threads")?;
+        Ok((options, pool))
     }
 
     /// Writes the sweep's outputs from `outcomes`: without a shard, `table.csv`, `table.md`

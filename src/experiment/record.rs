@@ -12,7 +12,7 @@ use super::fingerprint::scene_without_paths;
 use super::table::ComparisonFigures;
 use super::{Outcome, RunResult, SweepRun, result_of};
 use crate::output::write_atomically;
-use crate::runner::{OutputPaths, RunOptions, run_scene};
+use crate::runner::{OutputPaths, RunOptions, run_batch, run_scene};
 use crate::summary::Summary;
 use std::sync::atomic::AtomicBool;
 
@@ -84,6 +84,69 @@ pub fn run_one(
             .map(|(c, _)| ComparisonFigures::of(c));
         Ok(result_of(&report.summary, comparison.as_ref()))
     })();
+    record_outcome(result, fingerprint, dir, name)
+}
+
+/// Runs `members` (each a run and its fingerprint) in one world and records each, unless every
+/// one of them is kept (then their kept results, unless `force`). A batch's runs depend on
+/// each other's company, so a batch with any run to do runs whole.
+pub fn run_batch_of(
+    members: &[(&SweepRun, &str)],
+    options: &RunOptions,
+    force: bool,
+    interrupt: &AtomicBool,
+) -> Vec<Outcome> {
+    if !force {
+        let kept: Option<Vec<Outcome>> = (members.iter())
+            .map(|(run, fingerprint)| kept_result(run, fingerprint, options).map(Outcome::Kept))
+            .collect();
+        if let Some(kept) = kept {
+            return kept;
+        }
+    }
+    if interrupt.load(std::sync::atomic::Ordering::Relaxed) {
+        return members.iter().map(|_| Outcome::NotStarted).collect();
+    }
+    let dir = &options.out_dir;
+    let mut outcomes: Vec<Option<Outcome>> = vec![None; members.len()];
+    let mut runnable = Vec::new();
+    for (k, (run, _)) in members.iter().enumerate() {
+        // Until the record is written again, the run's files are not results of this plan.
+        if let Err(e) = RunRecord::forget(dir, &run.scene.name) {
+            outcomes[k] = Some(Outcome::Failed(format!("{e:#}")));
+            continue;
+        }
+        match run.robot.as_ref() {
+            Ok((model, _)) => runnable.push((k, (&run.scene, model))),
+            Err(e) => outcomes[k] = Some(Outcome::Failed(e.clone())),
+        }
+    }
+    let runs: Vec<_> = runnable.iter().map(|(_, r)| *r).collect();
+    let reports = match run_batch(&runs, options, interrupt) {
+        Ok(reports) => reports,
+        Err(e) => runs.iter().map(|_| Err(anyhow::anyhow!("{e:#}"))).collect(),
+    };
+    for ((k, _), report) in runnable.iter().zip(reports) {
+        let (run, fingerprint) = members[*k];
+        let result = report.map(|report| {
+            let comparison = (report.comparison.as_ref()).map(|(c, _)| ComparisonFigures::of(c));
+            result_of(&report.summary, comparison.as_ref())
+        });
+        outcomes[*k] = Some(record_outcome(result, fingerprint, dir, &run.scene.name));
+    }
+    outcomes
+        .into_iter()
+        .map(|o| o.unwrap_or(Outcome::NotStarted))
+        .collect()
+}
+
+/// Writes the record of run `name` that came out as `result`: its outcome.
+fn record_outcome(
+    result: anyhow::Result<RunResult>,
+    fingerprint: &str,
+    dir: &Path,
+    name: &str,
+) -> Outcome {
     let record = RunRecord {
         fingerprint: fingerprint.to_string(),
         error: result.as_ref().err().map(|e| format!("{e:#}")),

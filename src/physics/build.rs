@@ -70,17 +70,27 @@ pub(super) struct RobotColliders {
 /// coplanar cuboids meets the neighbour's edge (measured: 600 N spikes on the caster and wheel
 /// spin-up at the seams). Instead the contact hook gives each contact the μ of the map at its
 /// point. Pair μ = surface μ × body factor (Multiply on both sides).
-pub(super) fn insert_ground(physics: &mut PhysicsWorld, ground: &Ground) -> ColliderHandle {
-    let (shape, centre_z) = ground.terrain().ground_shape();
+///
+/// The hook is switched on by the robot's colliders, not the ground's (a pair is hooked if
+/// either collider is): each robot of a batch switches its own contacts
+/// (`World::update_contact_hook`). A batch's robots share one ground, a slab of half side
+/// `batch_half_size` (m) under all of them.
+pub(super) fn insert_ground(
+    physics: &mut PhysicsWorld,
+    ground: &Ground,
+    batch_half_size: Option<f64>,
+) -> ColliderHandle {
+    let (mut shape, centre_z) = ground.terrain().ground_shape();
+    if let Some(h) = batch_half_size {
+        let depth = shape.as_cuboid().map_or(0.5, |c| c.half_extents.z);
+        shape = SharedShape::cuboid(h as f32, h as f32, depth);
+    }
     let friction = ground.friction();
-    let mut collider = ColliderBuilder::new(shape)
+    let collider = ColliderBuilder::new(shape)
         .translation(Vec3::new(0.0, 0.0, centre_z as f32))
         .friction(friction.base.mu_static as f32)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0);
-    if !friction.is_uniform_coulomb() {
-        collider = collider.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
-    }
     physics.insert_collider(collider, None)
 }
 

@@ -94,21 +94,25 @@ impl World {
         (body.rotation() * local, local.dot(inertia * local))
     }
 
-    /// Switches the ground's contact hook on while it has work: a friction map, or a wheel
-    /// whose friction the simulator applies (Rapier's narrow phase never recycles the contacts
-    /// of a hooked pair, so it is off otherwise).
+    /// Switches the contact hook of the robot's ground contacts on while it has work: a
+    /// friction map, or a wheel whose friction the simulator applies (Rapier's narrow phase
+    /// never recycles the contacts of a hooked pair, so it is off otherwise). The switch is on
+    /// the robot's own colliders, so that in a batch each robot switches only its contacts.
     pub(super) fn update_contact_hook(&mut self) {
         let hooked = !self.friction_map.ground.friction().is_uniform_coulomb()
             || self.friction_map.sliding.iter().any(|s| *s);
+        if hooked == self.hooked {
+            return;
+        }
         let hooks = if hooked {
             ActiveHooks::MODIFY_SOLVER_CONTACTS
         } else {
             ActiveHooks::empty()
         };
-        let ground = &mut self.physics.colliders[self.friction_map.ground_collider];
-        if ground.active_hooks() != hooks {
-            ground.set_active_hooks(hooks);
+        for c in &self.colliders {
+            self.physics.colliders[*c].set_active_hooks(hooks);
         }
+        self.hooked = hooked;
     }
 }
 

@@ -32,6 +32,16 @@ pub(super) struct SurfaceFriction {
     pub(super) wheels: [ColliderHandle; 2],
     /// Wheels whose sliding friction the simulator applies this step: Rapier gives them μ = 0.
     pub(super) sliding: [bool; 2],
+    /// Where the scene's origin lies in the Rapier world (m): (0, 0) but in a batch, whose
+    /// robots stand apart ([`super::batch`]).
+    pub(super) origin: [f64; 2],
+}
+
+impl SurfaceFriction {
+    /// A point of the Rapier world in the scene's frame: its (x, y) on the ground's map (m).
+    pub(super) fn local(&self, p: Vec3) -> (f64, f64) {
+        (p.x as f64 - self.origin[0], p.y as f64 - self.origin[1])
+    }
 }
 
 impl PhysicsHooks for SurfaceFriction {
@@ -63,10 +73,8 @@ impl PhysicsHooks for SurfaceFriction {
             .iter()
             .fold(Vec3::ZERO, |acc, c| acc + (c.anchor1 + c.anchor2) * 0.5)
             / n as f32;
-        let friction = self
-            .ground
-            .friction()
-            .friction_at(centre.x as f64, centre.y as f64);
+        let (x, y) = self.local(centre);
+        let friction = self.ground.friction().friction_at(x, y);
         let sliding = body_velocity.is_some_and(|b| {
             let v = b.velocity_at_point(centre);
             let normal = *manifold.normal;

@@ -108,23 +108,26 @@ impl World {
                     .slip
                     .slip_ratio(slip_long, w.radius * spin, ground_speed),
                 in_contact: touching,
-                contact_point: from_vec3(contact),
+                contact_point: {
+                    let (x, y) = self.friction_map.local(contact);
+                    nalgebra::Vector3::new(x, y, contact.z as f64)
+                },
                 contact_force: from_vec3(force),
-                surface_mu: self
-                    .friction_map
-                    .ground
-                    .friction()
-                    .mu_at(contact.x as f64, contact.y as f64),
+                surface_mu: {
+                    let (x, y) = self.friction_map.local(contact);
+                    self.friction_map.ground.friction().mu_at(x, y)
+                },
             };
         }
         let caster_force = self
             .caster_colliders
             .iter()
             .fold(Vec3::ZERO, |sum, c| sum + self.ground_contact_force(*c).0);
+        let (x, y) = self.friction_map.local(q);
         Measurement {
             t: self.time(),
-            x: q.x as f64,
-            y: q.y as f64,
+            x,
+            y,
             z: q.z as f64,
             theta: (heading.y as f64).atan2(heading.x as f64),
             tilt: (up.z.clamp(-1.0, 1.0) as f64).acos(),

@@ -6,6 +6,7 @@
 //! (`convert`), and no Rapier type is part of its interface (the test hooks `World::rapier*`
 //! are hidden from it).
 
+pub mod batch;
 mod build;
 mod caster;
 mod compliance;
@@ -19,6 +20,7 @@ mod tyre;
 mod world;
 
 pub use crate::initial::InitialState;
+pub use batch::{BatchEntry, BatchError, WorldBatch};
 pub use friction::{SLIDE_SPEED, STICTION_SPEED};
 pub use params::PhysicsParams;
 pub use world::World;

@@ -50,11 +50,8 @@ impl World {
                         + self.spin_compliance(i, contact, (axle, spin_inertia))
                         + self.slide_compliance(i, axle);
                     let compliance = direction.dot(compliance * direction);
-                    let friction = self
-                        .friction_map
-                        .ground
-                        .friction()
-                        .friction_at(contact.x as f64, contact.y as f64);
+                    let (x, y) = self.friction_map.local(contact);
+                    let friction = self.friction_map.ground.friction().friction_at(x, y);
                     let sliding = friction.mu_kinetic as f32 * normal;
                     force = direction * -sliding.min(to_stop / (compliance * dt));
                 }

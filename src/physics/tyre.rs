@@ -46,8 +46,8 @@ impl World {
             let rolling = w.radius * (body.angvel() - chassis_angvel).dot(axle) as f64;
             let ground_speed = body.linvel().dot(heading) as f64;
             let (force, touching) = self.ground_contact_force(w.collider);
-            let friction = (self.friction_map.ground.friction())
-                .friction_at(points[i].x as f64, points[i].y as f64);
+            let (x, y) = self.friction_map.local(points[i]);
+            let friction = (self.friction_map.ground.friction()).friction_at(x, y);
             let contact = TyreContact {
                 free_velocity: free,
                 reference_speed: law.reference_speed(rolling, ground_speed),

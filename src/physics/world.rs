@@ -19,6 +19,38 @@ use crate::tyre::TyreLaw;
 /// How long the robot settles on its contacts at rest before t = 0 (s).
 const SETTLE_TIME: f64 = 0.2;
 
+/// Physics steps of the settle at step `dt` (s).
+pub(super) fn settle_steps(dt: f64) -> usize {
+    (SETTLE_TIME / dt).round() as usize
+}
+
+/// A Rapier world stepped as `params` says, under `gravity` (m/s², the terrain's).
+pub(super) fn new_physics(params: &PhysicsParams, gravity: nalgebra::Vector3<f64>) -> PhysicsWorld {
+    let mut physics = PhysicsWorld::new();
+    physics.gravity = Vec3::new(gravity.x as f32, gravity.y as f32, gravity.z as f32);
+    let integration = &mut physics.integration_parameters;
+    integration.dt = params.dt as f32;
+    integration.num_solver_iterations = params.substeps;
+    // One Coulomb cone per contact point, with real tangent impulses (the default
+    // `Simplified` model solves one per manifold and reports none).
+    integration.friction_model = FrictionModel::Coulomb;
+    integration.warmstart_coefficient = params.warmstart as f32;
+    integration.friction_in_bias_pass = params.friction_in_bias_pass;
+    physics
+}
+
+/// What the settle holds while it lasts, and the velocities it gives back at its end.
+pub(super) struct Settling {
+    /// Under a tyre law in a turn: the tyre forces at the contacts (world, N) and the couple.
+    preload: Option<([Vec3; 2], Vec3)>,
+    /// Whether forces were held (and are to be reset at the end).
+    held: bool,
+    /// Whether the wheels are braked.
+    brake: bool,
+    /// Each body's initial (linear, angular) velocity.
+    initial: Vec<(Vec3, Vec3)>,
+}
+
 pub(super) struct WheelHandles {
     pub(super) body: RigidBodyHandle,
     pub(super) joint: ImpulseJointHandle,
@@ -30,7 +62,9 @@ pub(super) struct WheelHandles {
 
 /// The simulated world.
 pub struct World {
-    pub(super) physics: PhysicsWorld,
+    /// The Rapier world (in a batch, the robots take turns holding the shared one:
+    /// [`super::batch`]).
+    pub(super) physics: Box<PhysicsWorld>,
     pub(super) friction_map: SurfaceFriction,
     pub(super) bodies: Vec<RigidBodyHandle>,
     pub(super) chassis: RigidBodyHandle,
@@ -50,6 +84,10 @@ pub struct World {
     pub(super) lateral_stiffness_per_load: f64,
     /// The friction applied to each wheel by the simulator over the last step (world, N).
     pub(super) applied_friction: [Vec3; 2],
+    /// Every collider of the robot's bodies.
+    pub(super) colliders: Vec<ColliderHandle>,
+    /// Whether the robot's ground contacts go through the contact hook.
+    pub(super) hooked: bool,
     dt: f64,
     steps: u64,
 }
@@ -58,27 +96,42 @@ impl World {
     /// Builds the world of `setup`: its ground under the terrain's gravity, and its robot (the
     /// wheels and caster as `robot` says) at its initial state, stepped as `params` says.
     pub fn new(setup: &RunSetup, robot: &RobotSpec, params: &PhysicsParams) -> World {
-        let model = setup.model;
-        let mut physics = PhysicsWorld::new();
-        let g = setup.ground.terrain().gravity();
-        physics.gravity = Vec3::new(g.x as f32, g.y as f32, g.z as f32);
-        let integration = &mut physics.integration_parameters;
-        integration.dt = params.dt as f32;
-        integration.num_solver_iterations = params.substeps;
-        // One Coulomb cone per contact point, with real tangent impulses (the default
-        // `Simplified` model solves one per manifold and reports none).
-        integration.friction_model = FrictionModel::Coulomb;
-        integration.warmstart_coefficient = params.warmstart as f32;
-        integration.friction_in_bias_pass = params.friction_in_bias_pass;
+        let mut physics = Box::new(new_physics(params, setup.ground.terrain().gravity()));
+        let ground_collider = insert_ground(&mut physics, &setup.ground, None);
+        let mut world = World::build(physics, ground_collider, setup, robot, params, [0.0; 2]);
+        let mut settling = world.begin_settle(setup);
+        for _ in 0..settle_steps(params.dt) {
+            world.settle_step(&settling);
+            world.physics.step_with_events(&world.friction_map, &());
+        }
+        world.finish_settle(&mut settling, setup);
+        world
+    }
 
-        let ground_collider = insert_ground(&mut physics, &setup.ground);
-        let bodies = insert_bodies(&mut physics, model, &setup.initial, &setup.initial_slip);
+    /// Puts the robot of `setup` into `physics` (whose ground is `ground_collider`), with Q's
+    /// start moved by `origin` (m): at rest on its contacts' first touch, not yet settled.
+    pub(super) fn build(
+        mut physics: Box<PhysicsWorld>,
+        ground_collider: ColliderHandle,
+        setup: &RunSetup,
+        robot: &RobotSpec,
+        params: &PhysicsParams,
+        origin: [f64; 2],
+    ) -> World {
+        let model = setup.model;
+        let g = setup.ground.terrain().gravity();
+        let mut initial = setup.initial.clone();
+        if origin != [0.0; 2] {
+            initial.x += origin[0];
+            initial.y += origin[1];
+        }
+        let bodies = insert_bodies(&mut physics, model, &initial, &setup.initial_slip);
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only
         // at the first step; until then the COM is the body origin and the first measurement
         // reads a false lateral velocity of ω·x_COM (−0.081 m/s in the tight turn).
         for h in &bodies {
-            let physics = &mut physics;
+            let physics = &mut *physics;
             physics.bodies[*h].recompute_mass_properties_from_colliders(&physics.colliders);
         }
         let lateral_stiffness_per_load = setup.lateral_stiffness_per_load;
@@ -102,7 +155,12 @@ impl World {
                 motor: w.clone(),
             }
         };
+        let all_colliders = (bodies.iter())
+            .flat_map(|b| physics.bodies[*b].colliders().to_vec())
+            .collect();
         let mut world = World {
+            colliders: all_colliders,
+            hooked: false,
             chassis: bodies[CHASSIS],
             wheels: [wheel_handles(0), wheel_handles(1)],
             physics,
@@ -111,6 +169,7 @@ impl World {
                 ground: setup.ground.clone(),
                 wheels: colliders.wheels,
                 sliding: [false; 2],
+                origin,
             },
             // A cylinder touches along a segment, where one force at one point is not the
             // sliding friction of the patch: Rapier keeps those.
@@ -127,10 +186,7 @@ impl World {
             dt: params.dt,
             steps: 0,
         };
-        world.settle(SETTLE_TIME, setup.initial.theta, setup.initial_slip.forces);
-        if world.tyre.is_some() {
-            world.set_contact_slip(setup.initial_slip.wheel);
-        }
+        world.update_contact_hook();
         world
     }
 
@@ -158,8 +214,9 @@ impl World {
         }
     }
 
-    /// Lets the robot settle on its contacts at rest for `seconds` before t = 0, then gives its
-    /// bodies back their initial velocities.
+    /// Starts the settle: the robot rests on its contacts for [`SETTLE_TIME`] before t = 0
+    /// ([`Self::settle_step`] before each physics step, then [`Self::finish_settle`], which
+    /// gives its bodies back their initial velocities).
     ///
     /// NOTE: spawned exactly touching the ground, the soft contacts carry no load in the first
     /// step and the wheels slip for a step or two while they sink δ ≈ 0.3 mm (measured in the
@@ -177,14 +234,11 @@ impl World {
     /// spin the wheels), so that the tyres start with the loads they will have. Rigid tyres in a
     /// turn settle, braked, under each body's d'Alembert force and the couple, so the static
     /// contacts take the turn's forces and the tyre springs their deflection before t = 0.
-    fn settle(&mut self, seconds: f64, theta: f64, preload: [[f64; 2]; 2]) {
+    pub(super) fn begin_settle(&mut self, setup: &RunSetup) -> Settling {
+        let (theta, preload) = (setup.initial.theta, setup.initial_slip.forces);
         let q = self.physics.bodies[self.chassis].translation();
-        let pull = self
-            .friction_map
-            .ground
-            .terrain()
-            .gravity_at(q.x as f64, q.y as f64)
-            .0;
+        let (x, y) = self.friction_map.local(q);
+        let pull = self.friction_map.ground.terrain().gravity_at(x, y).0;
         let preload = (self.tyre.is_some() && preload != [[0.0; 2]; 2]).then(|| {
             let (s, c) = theta.sin_cos();
             preload.map(|[x, y]| Vec3::new((c * x - s * y) as f32, (s * x + c * y) as f32, 0.0))
@@ -215,34 +269,49 @@ impl World {
             }
             self.physics.bodies[self.chassis].add_torque(*couple, true);
         }
-        for _ in 0..(seconds / self.dt).round() as usize {
-            // A force at a contact point puts a torque on its wheel, which Rapier keeps until
-            // reset: reset every step, as `step` does.
-            for w in &self.wheels {
-                self.physics.bodies[w.body].reset_torques(false);
-            }
-            if let Some(law) = self.tyre {
-                self.apply_tyre_forces(&law, [0.0, 0.0]);
-            }
-            if let (Some(forces), Some(couple)) = (preload, couple) {
-                self.hold_preload(forces, couple);
-            }
-            self.physics.step_with_events(&self.friction_map, &());
+        Settling {
+            preload: preload.zip(couple),
+            held: preload.is_some() || inertia.is_some(),
+            brake,
+            initial,
         }
-        if preload.is_some() || inertia.is_some() {
+    }
+
+    /// What the robot does before each physics step of the settle.
+    pub(super) fn settle_step(&mut self, settling: &Settling) {
+        // A force at a contact point puts a torque on its wheel, which Rapier keeps until
+        // reset: reset every step, as `step` does.
+        for w in &self.wheels {
+            self.physics.bodies[w.body].reset_torques(false);
+        }
+        if let Some(law) = self.tyre {
+            self.apply_tyre_forces(&law, [0.0, 0.0]);
+        }
+        if let Some((forces, couple)) = settling.preload {
+            self.hold_preload(forces, couple);
+        }
+    }
+
+    /// Ends the settle: the held forces and the brakes off, the bodies' initial velocities
+    /// back, and under a tyre law each wheel's spin set to the initial slip at its contact.
+    pub(super) fn finish_settle(&mut self, settling: &mut Settling, setup: &RunSetup) {
+        if settling.held {
             for h in &self.bodies {
                 let body = &mut self.physics.bodies[*h];
                 body.reset_forces(true);
                 body.reset_torques(true);
             }
         }
-        if brake {
+        if settling.brake {
             self.lock_wheel_spin(false);
         }
         let bodies = &mut self.physics.bodies;
-        for (h, (linvel, angvel)) in self.bodies.iter().zip(initial) {
+        for (h, (linvel, angvel)) in self.bodies.iter().zip(settling.initial.drain(..)) {
             bodies[*h].set_linvel(linvel, true);
             bodies[*h].set_angvel(angvel, true);
+        }
+        if self.tyre.is_some() {
+            self.set_contact_slip(setup.initial_slip.wheel);
         }
     }
 
@@ -338,6 +407,13 @@ impl World {
     /// −τ on the chassis, about the axle) and advances one step. Torques are taken as given:
     /// pass them through [`World::motor_torque`] first for the motor's limits.
     pub fn step(&mut self, torque: [f64; 2]) {
+        self.apply(torque);
+        self.step_raw();
+    }
+
+    /// What [`Self::step`] does before the physics step: the motors' torques, the forces the
+    /// simulator applies itself (tyre law, sliding friction, tyre springs, caster losses).
+    pub fn apply(&mut self, torque: [f64; 2]) {
         let bodies = &mut self.physics.bodies;
         bodies[self.chassis].reset_torques(false);
         for (i, w) in self.wheels.iter().enumerate() {
@@ -357,12 +433,16 @@ impl World {
             self.update_lateral_springs();
         }
         self.update_caster_losses();
-        self.step_raw();
     }
 
     /// Advances one step with no change to the applied torques (for benchmarks).
     pub fn step_raw(&mut self) {
         self.physics.step_with_events(&self.friction_map, &());
+        self.count_step();
+    }
+
+    /// Counts a physics step taken (the clock of [`Self::time`]).
+    pub(super) fn count_step(&mut self) {
         self.steps += 1;
     }
 
@@ -370,7 +450,13 @@ impl World {
     pub fn body_poses(&self) -> BodyPoses {
         self.bodies
             .iter()
-            .map(|h| from_pose(self.physics.bodies[*h].position()))
+            .map(|h| {
+                let mut pose = from_pose(self.physics.bodies[*h].position());
+                let [x, y] = self.friction_map.origin;
+                pose.translation.x -= x;
+                pose.translation.y -= y;
+                pose
+            })
             .collect()
     }
 

@@ -151,16 +151,24 @@ impl Tune {
         if interrupt.load(Ordering::Relaxed) {
             return None;
         }
-        let results: Vec<anyhow::Result<CaseResult>> = self
+        let results: Vec<anyhow::Result<Summary>> = self
             .cases
             .par_iter()
-            .map(|c| Ok(self.case_result(&self.run_case(c, values, interrupt)?)))
+            .map(|c| self.run_case(c, values, interrupt))
             .collect();
-        let mut cases = Vec::with_capacity(results.len());
-        for r in results {
+        self.combine_runs(results)
+    }
+
+    /// A candidate's evaluation from its cases' runs; `None` if one was interrupted.
+    pub(super) fn combine_runs(
+        &self,
+        runs: impl IntoIterator<Item = anyhow::Result<Summary>>,
+    ) -> Option<Evaluated> {
+        let mut cases = Vec::new();
+        for r in runs {
             match r {
-                Ok(r) if r.run == CaseRun::Ran(Status::Interrupted) => return None,
-                Ok(r) => cases.push(r),
+                Ok(summary) if summary.status == Status::Interrupted => return None,
+                Ok(summary) => cases.push(self.case_result(&summary)),
                 Err(e) => cases.push(CaseResult {
                     run: CaseRun::Failed(format!("{e:#}").replace(['\n', ','], " ")),
                     metrics: vec![f64::NAN; self.spec.objectives.len()],
@@ -314,6 +322,42 @@ impl Evaluator<'_> {
         };
         self.known.lock().unwrap().insert(key, e.clone());
         Some(e)
+    }
+
+    /// The evaluations of `rows` (a generation): those not known yet run together, a batch of
+    /// runs per world when the tune is batched ([`Tune::with_batch`]), else each alone in
+    /// parallel. `None` for each once interrupted.
+    pub fn evaluate_all(&self, rows: &[Vec<f64>]) -> Vec<Option<Evaluation>> {
+        if self.tune.batch > 1 && !self.stopped() {
+            let mut todo: Vec<Vec<f64>> = Vec::new();
+            {
+                let known = self.known.lock().unwrap();
+                for v in rows {
+                    if !known.contains_key(&bits(v)) && !todo.iter().any(|t| bits(t) == bits(v)) {
+                        todo.push(v.clone());
+                    }
+                }
+            }
+            let evaluated = self.tune.evaluate_many(&todo, self.interrupt);
+            let mut known = self.known.lock().unwrap();
+            for (values, evaluated) in todo.iter().zip(evaluated) {
+                let Some(evaluated) = evaluated else { continue };
+                let score = self.score(&evaluated.objectives);
+                known.insert(
+                    bits(values),
+                    Evaluation {
+                        index: usize::MAX,
+                        generation: 0,
+                        values: values.clone(),
+                        objectives: evaluated.objectives,
+                        score,
+                        violation: evaluated.violation,
+                        feasibility: evaluated.feasibility,
+                    },
+                );
+            }
+        }
+        rows.par_iter().map(|v| self.evaluate(v)).collect()
     }
 
     /// Scores `values` again (the defaults, once the scales are known).

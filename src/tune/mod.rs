@@ -9,6 +9,7 @@
 //! logged evaluations instead of running them, so an interrupted tune resumes where it
 //! stopped and ends as an uninterrupted one would, at any `--jobs`.
 
+mod batched;
 mod evaluation;
 mod file;
 pub mod optimize;
@@ -58,6 +59,8 @@ pub struct Tune {
     setup: serde_json::Value,
     /// A user's law in place of the built-in controller.
     law: Option<LawFactory>,
+    /// Runs per world when a generation is scored ([`Self::with_batch`]).
+    batch: usize,
 }
 
 /// The parameters' values in the cases' scenes, which every case must share: the "default"
@@ -190,6 +193,7 @@ impl Tune {
             holdout,
             setup: serde_json::Value::Null,
             law: None,
+            batch: 1,
             spec,
         };
         let setup = tune.setup()?;

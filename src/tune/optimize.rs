@@ -7,7 +7,6 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ndarray::{Array1, Array2};
-use rayon::prelude::*;
 
 use super::{Evaluator, Method, Tune};
 
@@ -70,7 +69,7 @@ fn nsga2(tune: &Tune, ev: &Evaluator) -> anyhow::Result<bool> {
             .into_iter()
             .map(|r| ev.values_at(&r.to_vec()))
             .collect();
-        let evaluations: Vec<_> = rows.par_iter().map(|v| ev.evaluate(v)).collect();
+        let evaluations = ev.evaluate_all(&rows);
         if evaluations.iter().all(Option::is_some) {
             let g = generation.fetch_add(1, Ordering::Relaxed);
             if let Err(e) = ev.commit(&rows, g) {

@@ -2,6 +2,9 @@
 //! closed loop with the analytic models and with recording, on one scene (by default the circle
 //! started on the path).
 
+mod batch;
+pub use batch::{BatchBenchReport, BatchRow, bench_batch};
+
 use std::fmt;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;

@@ -20,6 +20,9 @@ use crate::sim::Simulation;
 use crate::summary::Summary;
 use crate::trajectory::Trajectory;
 
+mod batch;
+pub use batch::{BatchRun, batch_key, batches, run_batch, score_batch};
+
 /// A user's control law for the runs of a study: its name (part of each run's inputs, so that a
 /// sweep keeps only results of the same law) and how to make it for a scene and its robot.
 #[derive(Clone)]
@@ -323,38 +326,14 @@ pub fn run_scene_with(
     interrupt: &AtomicBool,
     mut on_progress: impl FnMut(Progress),
 ) -> anyhow::Result<RunReport> {
-    std::fs::create_dir_all(&options.out_dir).with_context(|| {
-        format!(
-            "cannot create output directory {}",
-            options.out_dir.display()
-        )
-    })?;
-    // One writer of this run's files at a time, from the first output to the commit; what
-    // killed writers left is cleared first.
-    let _name_held = RunLock::acquire(&options.out_dir, &scene.name)?;
-    remove_dead_partials(&options.out_dir);
-    let paths = OutputPaths::new(&options.out_dir, scene);
-    // Every output is written to a temporary file and committed with the others at the end
-    // (`output::commit_run`): an earlier run's results stay until this run's are complete,
-    // and a run that fails leaves them as they were.
-
     let mut sim = Simulation::new(scene, model);
     if let Some(controller) = controller {
         sim = sim.with_controller(controller);
     }
-    let mut recorders = Recorders::open(scene, model, sim.ground(), options, &paths)?;
+    let mut run = SceneRun::open(scene, model, sim.ground(), options)?;
     let total_steps = sim.total_steps();
-    let mut metrics = Metrics::new(scene.physics.dt);
-    let mut comparison = scene
-        .analytic
-        .enabled
-        .then(|| SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion()));
     let result = sim.run(interrupt, |sample| -> Result<(), Stop> {
-        metrics.add(sample);
-        if let Some(c) = comparison.as_mut() {
-            c.add(sample);
-        }
-        recorders.push(sample)?;
+        run.add(sample)?;
         if sample.step.is_multiple_of(PROGRESS_EVERY) {
             on_progress(Progress {
                 step: sample.step,
@@ -364,21 +343,94 @@ pub fn run_scene_with(
         }
         Ok(())
     });
-    let finished = recorders.finish();
-    let status: Status = match result {
-        Ok(status) => status,
-        // Ends the run promptly; the CSV and the summary are still written.
-        Err(Stop::RecordingFailed(e)) => Status::RecordingFailed(e),
-        Err(Stop::Failed(e)) => return Err(e),
-    };
-    let recorded = finished?;
-    let status = match (&recorded.rrd_error, status) {
-        (Some(e), Status::Completed | Status::Interrupted) => Status::RecordingFailed(e.clone()),
-        (_, status) => status,
-    };
+    run.finish(result, sim.steps_taken())
+}
 
-    let summary = Summary::new(scene, model, status, sim.steps_taken(), metrics);
-    commit_outputs(summary, recorded, comparison, &paths, options)
+/// One run's outputs while it goes: its files held and written, its figures of merit.
+struct SceneRun<'a> {
+    scene: &'a Scene,
+    model: &'a RobotModel,
+    options: &'a RunOptions,
+    paths: OutputPaths,
+    _name_held: RunLock,
+    recorders: Recorders,
+    metrics: Metrics,
+    comparison: Option<SlipComparison>,
+}
+
+impl<'a> SceneRun<'a> {
+    /// Takes the run's name in `options.out_dir` and opens its outputs.
+    fn open(
+        scene: &'a Scene,
+        model: &'a RobotModel,
+        ground: &Ground,
+        options: &'a RunOptions,
+    ) -> anyhow::Result<Self> {
+        std::fs::create_dir_all(&options.out_dir).with_context(|| {
+            format!(
+                "cannot create output directory {}",
+                options.out_dir.display()
+            )
+        })?;
+        // One writer of this run's files at a time, from the first output to the commit; what
+        // killed writers left is cleared first.
+        let name_held = RunLock::acquire(&options.out_dir, &scene.name)?;
+        remove_dead_partials(&options.out_dir);
+        let paths = OutputPaths::new(&options.out_dir, scene);
+        // Every output is written to a temporary file and committed with the others at the
+        // end (`output::commit_run`): an earlier run's results stay until this run's are
+        // complete, and a run that fails leaves them as they were.
+        let recorders = Recorders::open(scene, model, ground, options, &paths)?;
+        Ok(SceneRun {
+            scene,
+            model,
+            options,
+            paths,
+            _name_held: name_held,
+            recorders,
+            metrics: Metrics::new(scene.physics.dt),
+            comparison: scene
+                .analytic
+                .enabled
+                .then(|| SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion())),
+        })
+    }
+
+    /// Takes one sample into the figures and the files.
+    fn add(&mut self, sample: &Sample) -> Result<(), Stop> {
+        self.metrics.add(sample);
+        if let Some(c) = self.comparison.as_mut() {
+            c.add(sample);
+        }
+        self.recorders.push(sample)
+    }
+
+    /// Finishes the files and commits them with the summary of a run that ended as `result`
+    /// after `steps` physics steps.
+    fn finish(self, result: Result<Status, Stop>, steps: usize) -> anyhow::Result<RunReport> {
+        let finished = self.recorders.finish();
+        let status: Status = match result {
+            Ok(status) => status,
+            // Ends the run promptly; the CSV and the summary are still written.
+            Err(Stop::RecordingFailed(e)) => Status::RecordingFailed(e),
+            Err(Stop::Failed(e)) => return Err(e),
+        };
+        let recorded = finished?;
+        let status = match (&recorded.rrd_error, status) {
+            (Some(e), Status::Completed | Status::Interrupted) => {
+                Status::RecordingFailed(e.clone())
+            }
+            (_, status) => status,
+        };
+        let summary = Summary::new(self.scene, self.model, status, steps, self.metrics);
+        commit_outputs(
+            summary,
+            recorded,
+            self.comparison,
+            &self.paths,
+            self.options,
+        )
+    }
 }
 
 /// Writes a finished run's summary (and comparison) beside what its recorders wrote, and
