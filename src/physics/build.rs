@@ -71,10 +71,11 @@ pub(super) struct RobotColliders {
 /// spin-up at the seams). Instead the contact hook gives each contact the μ of the map at its
 /// point. Pair μ = surface μ × body factor (Multiply on both sides).
 ///
-/// The hook is switched on by the robot's colliders, not the ground's (a pair is hooked if
-/// either collider is): each robot of a batch switches its own contacts
-/// (`World::update_contact_hook`). A batch's robots share one ground, a slab of half side
-/// `batch_half_size` (m) under all of them.
+/// The hook is switched by the robot's colliders (a pair is hooked if either collider is), so
+/// that each robot of a batch switches its own contacts (`World::update_contact_hook`); the
+/// ground of one robot with a friction map is hooked too, so that other bodies on it get the
+/// map's μ. A batch's robots share one ground, a slab of half side `batch_half_size` (m) under
+/// all of them, whose own colliders give it no μ but its robots'.
 pub(super) fn insert_ground(
     physics: &mut PhysicsWorld,
     ground: &Ground,
@@ -91,6 +92,12 @@ pub(super) fn insert_ground(
         .friction(friction.base.mu_static as f32)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0);
+    let collider = match batch_half_size {
+        None if !friction.is_uniform_coulomb() => {
+            collider.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS)
+        }
+        _ => collider,
+    };
     physics.insert_collider(collider, None)
 }
 
