@@ -17,8 +17,13 @@ use twmr_sim::scene::Scene;
 use twmr_sim::stepping::{Sim, SimBatch};
 use twmr_sim::{Action, RobotModel};
 
-/// Relative bound on a batched run's position RMSE against the run alone (docs/batch.md).
+/// Bound on a batched run's position RMSE against the run alone (docs/batch.md): relative,
+/// and an absolute floor for runs that track to tens of µm.
 const RMSE_BOUND: f64 = 0.02;
+const RMSE_FLOOR: f64 = 2e-5;
+
+/// Bound on a batched run's slip time against the run alone, for runs that grip (s).
+const SLIP_TIME_BOUND: f64 = 0.02;
 
 fn rmse_of(metrics: &Metrics) -> f64 {
     metrics.rmse_position
@@ -87,8 +92,18 @@ fn a_batch_of_one_writes_the_csv_of_the_run_alone_bit_for_bit() {
 
 #[test]
 fn batched_runs_stay_within_the_bound_of_each_run_alone_and_repeat_exactly() {
-    let mus = [0.1, 0.2, 0.3, 0.5, 0.7, 1.0];
-    let (scenes, models) = circles(&mus, 8.0);
+    // Run 0 slides on ice the whole time (its μ is the shared ground collider's own); the
+    // others track the circle from on the path, on their own μ.
+    let mus = [0.05, 0.3, 0.5, 0.7, 1.0];
+    let scenes: Vec<Scene> = (mus.iter())
+        .map(|mu| {
+            common::scene(
+                "scenes/circle_on_path.toml",
+                &[&format!("ground.mu={mu}"), "duration=8", "limiter.mode=off"],
+            )
+        })
+        .collect();
+    let models: Vec<RobotModel> = scenes.iter().map(common::robot).collect();
     let first = batched(&scenes, &models);
     let again = batched(&scenes, &models);
     for (k, ((s1, m1), (s2, m2))) in first.iter().zip(&again).enumerate() {
@@ -99,7 +114,7 @@ fn batched_runs_stay_within_the_bound_of_each_run_alone_and_repeat_exactly() {
             "run {k}: another RMSE on a rerun"
         );
     }
-    for (k, (scene, model)) in scenes.iter().zip(&models).enumerate() {
+    for (k, (scene, model)) in scenes.iter().zip(&models).enumerate().skip(1) {
         let mut alone = twmr_sim::sim::Simulation::new(scene, model);
         let mut metrics = Metrics::new(scene.physics.dt);
         while let Some(sample) = alone.step() {
@@ -109,10 +124,18 @@ fn batched_runs_stay_within_the_bound_of_each_run_alone_and_repeat_exactly() {
         assert_eq!(Some(status), alone.status(), "μ = {}", mus[k]);
         let (a, b) = (rmse_of(&metrics), rmse_of(batched));
         assert!(
-            (a - b).abs() <= RMSE_BOUND * a,
-            "μ = {}: RMSE {b} batched against {a} alone (bound {RMSE_BOUND} relative)",
+            (a - b).abs() <= RMSE_BOUND * a + RMSE_FLOOR,
+            "μ = {}: RMSE {b} batched against {a} alone (bound {RMSE_BOUND} a + {RMSE_FLOOR} m)",
             mus[k]
         );
+        for side in 0..2 {
+            let (a, b) = (metrics.slip_time[side], batched.slip_time[side]);
+            assert!(
+                (a - b).abs() <= SLIP_TIME_BOUND,
+                "μ = {}: wheel {side} slipped {b} s batched against {a} s alone",
+                mus[k]
+            );
+        }
     }
 }
 

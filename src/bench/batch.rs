@@ -13,10 +13,10 @@ use crate::sim::Simulation;
 
 /// Robot-steps each measurement aims at, so that large batches run shorter (at least
 /// [`MIN_STEPS`] steps, at most the scene's).
-const ROBOT_STEPS: usize = 2_000_000;
+const ROBOT_STEPS: usize = 300_000;
 
 /// Fewest physics steps of one measurement.
-const MIN_STEPS: usize = 2_000;
+const MIN_STEPS: usize = 1_000;
 
 /// One batch size's throughput.
 #[derive(Debug, Clone, serde::Serialize)]

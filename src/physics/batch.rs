@@ -106,7 +106,13 @@ impl WorldBatch {
         };
         let mut robots = Vec::with_capacity(entries.len());
         for (slot, (e, origin)) in entries.iter().zip(origins).enumerate() {
-            let world = World::build(physics, ground_collider, e.setup, e.robot, e.params, origin);
+            let mut world =
+                World::build(physics, ground_collider, e.setup, e.robot, e.params, origin);
+            // The ground collider's μ (Rapier's, for unhooked contacts) is run 0's: a robot
+            // on another μ takes every contact's μ from its own map, through the hook.
+            let own = e.setup.ground.friction().base.mu_static as f32;
+            world.foreign_ground = world.physics.colliders[ground_collider].friction() != own;
+            world.update_contact_hook();
             physics = keep_apart(world, slot, &mut batch.owner, &mut robots);
         }
         batch.physics = physics;

@@ -96,10 +96,12 @@ impl World {
 
     /// Switches the contact hook of the robot's ground contacts on while it has work: a
     /// friction map, or a wheel whose friction the simulator applies (Rapier's narrow phase
-    /// never recycles the contacts of a hooked pair, so it is off otherwise). The switch is on
+    /// never recycles the contacts of a hooked pair, so it is off otherwise), or always where
+    /// the ground collider's own μ is another robot's (a batch). The switch is on
     /// the robot's own colliders, so that in a batch each robot switches only its contacts.
     pub(super) fn update_contact_hook(&mut self) {
-        let hooked = !self.friction_map.ground.friction().is_uniform_coulomb()
+        let hooked = self.foreign_ground
+            || !self.friction_map.ground.friction().is_uniform_coulomb()
             || self.friction_map.sliding.iter().any(|s| *s);
         if hooked == self.hooked {
             return;

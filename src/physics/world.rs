@@ -88,6 +88,9 @@ pub struct World {
     pub(super) colliders: Vec<ColliderHandle>,
     /// Whether the robot's ground contacts go through the contact hook.
     pub(super) hooked: bool,
+    /// Whether the ground collider's own μ is not this robot's (in a batch: another robot's),
+    /// so that every contact of the robot goes through the hook.
+    pub(super) foreign_ground: bool,
     dt: f64,
     steps: u64,
 }
@@ -161,6 +164,7 @@ impl World {
         let mut world = World {
             colliders: all_colliders,
             hooked: false,
+            foreign_ground: false,
             chassis: bodies[CHASSIS],
             wheels: [wheel_handles(0), wheel_handles(1)],
             physics,
