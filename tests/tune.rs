@@ -523,3 +523,38 @@ fn a_users_law_is_tuned_as_the_builtin_one() {
     assert!(UPDATES.load(Ordering::Relaxed) > 0, "the law ran");
     assert_eq!(scores(&report.evaluations), scores(&builtin));
 }
+
+/// A tune whose generations are batched (`--batch`) spends the same budget, and repeats bit
+/// for bit at any `--jobs`; its log differs from the unbatched tune's only where the runs do
+/// (docs/batch.md).
+#[test]
+fn a_batched_tune_repeats_exactly_at_any_jobs() {
+    let dir = temp_dir("batched-tune");
+    let path = tune_file(&dir, "two", "", TWO_OBJECTIVES);
+    let mut logs = Vec::new();
+    for (jobs, batch) in [("1", "4"), ("2", "4"), ("2", "1")] {
+        let out = dir.join(format!("jobs{jobs}-batch{batch}"));
+        let run = twmr(&[
+            "tune",
+            path.to_str().unwrap(),
+            "--jobs",
+            jobs,
+            "--batch",
+            batch,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        logs.push(std::fs::read_to_string(out.join("two.tune/evaluations.csv")).unwrap());
+    }
+    assert_eq!(logs[0].lines().count(), 18, "header + 17 evaluations");
+    assert_eq!(logs[0], logs[1], "--jobs 1 against 2");
+    // Evaluation 0 (the defaults) is scored alone in both.
+    let row = |log: &str, i: usize| log.lines().nth(i).unwrap().to_string();
+    assert_eq!(row(&logs[0], 1), row(&logs[2], 1));
+    assert_ne!(logs[0], logs[2], "the batched generations were not batched");
+}
