@@ -258,6 +258,44 @@ fn a_batched_sweep_is_the_same_at_any_jobs_and_resumes_after_an_interruption() {
         "--jobs 1 against 2"
     );
 
+    // Against the unbatched sweep: within the bound of docs/batch.md.
+    let alone = common::temp_dir("unbatched");
+    let sweep = sweep_of(alone.path());
+    let outcomes = (sweep.run(&options, 2, None, false, &never, |_| {})).expect("runs");
+    sweep.write_outputs(&outcomes, None).expect("writes");
+    let rows = |dir: &Path| -> Vec<Vec<String>> {
+        (table_of(dir).lines())
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let (batched, unbatched) = (rows(one.path()), rows(alone.path()));
+    let column = |name: &str| {
+        (batched[0].iter())
+            .position(|h| h.starts_with(name))
+            .expect("a column")
+    };
+    let (rmse, slip, status) = (
+        column("rmse_position "),
+        column("slip_time_right "),
+        column("status"),
+    );
+    for (b, a) in batched.iter().zip(&unbatched).skip(1) {
+        assert_eq!(b[status], a[status], "{}", a[0]);
+        let value = |row: &Vec<String>, c: usize| row[c].parse::<f64>().expect("a number");
+        let (x, y) = (value(a, rmse), value(b, rmse));
+        assert!(
+            (x - y).abs() <= RMSE_BOUND * x + RMSE_FLOOR,
+            "μ = {}: RMSE {y} batched against {x} alone",
+            a[0]
+        );
+        let (x, y) = (value(a, slip), value(b, slip));
+        assert!(
+            (x - y).abs() <= SLIP_TIME_BOUND,
+            "μ = {}: slip time {y} batched against {x} alone",
+            a[0]
+        );
+    }
+
     // Interrupted after the first batch (3 runs), then resumed.
     let cut = common::temp_dir("batched-cut");
     let interrupt = AtomicBool::new(false);
