@@ -14,7 +14,7 @@ use crate::summary::Summary;
 impl Tune {
     /// The same tune with each generation's runs stepped `batch` to a world (1: each run
     /// alone). A batched run depends on its batch, so the batch size is part of the tune's
-    /// setup: a tune resumed with another starts again.
+    /// setup: a tune resumed with another is refused (`--force` starts it again).
     pub fn with_batch(mut self, batch: usize) -> Self {
         if batch > 1
             && let Some(setup) = self.setup.as_object_mut()

@@ -203,7 +203,7 @@ impl Tune {
     /// The same tune with a user's law deciding in every case in place of the built-in
     /// controller; the parameters are scene keys it reads from the scene it is made for (e.g.
     /// `controller.k1`). The law's name is part of the tune's setup: a tune resumed with
-    /// another law starts again.
+    /// another law is refused (`--force` starts it again).
     pub fn with_law(mut self, law: LawFactory) -> Self {
         if let Some(setup) = self.setup.as_object_mut() {
             setup.insert("law".into(), law.name.clone().into());
