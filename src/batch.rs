@@ -109,6 +109,24 @@ impl BatchSimulation {
         self.world.robot_contacts()
     }
 
+    /// Starts run `k` again from the initial state of `scene` (its robot `model`) while the
+    /// others go on (a vector environment's reset): its robot settles alone and takes its
+    /// cell again; its controller is the built-in one until set again.
+    pub fn restart(&mut self, k: usize, scene: &Scene, model: &RobotModel) {
+        if !self.removed[k] {
+            self.world.remove(self.sims[k].world_mut());
+        }
+        let setup = Simulation::setup(scene, model);
+        let entry = BatchEntry {
+            setup: &setup,
+            robot: &scene.robot,
+            params: &scene.physics,
+        };
+        let robot = self.world.restart(k, self.sims[k].world_mut(), &entry);
+        self.sims[k] = Simulation::with_world(scene, model, &setup, robot);
+        self.removed[k] = false;
+    }
+
     /// Whether every run has ended.
     pub fn finished(&self) -> bool {
         self.removed.iter().all(|r| *r)

@@ -236,6 +236,21 @@ impl SimBatch {
         &self.observations
     }
 
+    /// Starts run `k` again from its initial state while the others go on (as a vector
+    /// environment resets one episode); returns its observation.
+    pub fn reset_run(&mut self, k: usize) -> &Observation {
+        self.batch.restart(k, &self.scenes[k], &self.models[k]);
+        self.metrics[k] = Metrics::new(self.scenes[k].physics.dt);
+        self.last[k] = None;
+        let (measurement, reference) = self.batch.observe(k).expect("a restarted run goes on");
+        self.observations[k] = Observation {
+            t: measurement.t,
+            measurement,
+            reference,
+        };
+        &self.observations[k]
+    }
+
     /// Applies `actions[k]` to run `k` over one physics step (every run at once) and returns
     /// the observations after it. `actions` has one action per run.
     pub fn step(&mut self, actions: &[Action]) -> &[Observation] {

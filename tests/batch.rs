@@ -318,3 +318,51 @@ fn a_batched_sweep_is_the_same_at_any_jobs_and_resumes_after_an_interruption() {
         );
     }
 }
+
+#[test]
+fn a_run_restarted_while_the_others_go_on_starts_as_the_run_alone() {
+    // Run 1 ends first; restarted mid-batch, its second episode is the run alone again.
+    let long = common::scene("scenes/circle_on_path.toml", &["duration=3"]);
+    let short = common::scene(
+        "scenes/circle_on_path.toml",
+        &["duration=1", "ground.mu=0.3"],
+    );
+    let mut batch = SimBatch::new(vec![long, short.clone()]).expect("a batch");
+    let builtin = [Action::Builtin, Action::Builtin];
+    while batch.status(1).is_none() {
+        batch.step(&builtin);
+    }
+    assert!(batch.status(0).is_none(), "run 0 goes on");
+    let t0 = batch.observations()[0].t;
+    let first = batch.reset_run(1).measurement;
+    assert_eq!(first.t, 0.0);
+    let mut alone = Sim::new(short).expect("a sim");
+    let start = alone.observation().measurement;
+    assert!(
+        (first.x - start.x).abs() < 1e-5 && (first.y - start.y).abs() < 1e-5,
+        "restarted at ({}, {}), alone at ({}, {})",
+        first.x,
+        first.y,
+        start.x,
+        start.y
+    );
+    while batch.status(1).is_none() {
+        batch.step(&builtin);
+        alone.step(Action::Builtin);
+    }
+    assert!(batch.observations()[0].t > t0, "run 0 went on");
+    assert_eq!(batch.status(1), alone.status());
+    let (a, b) = (
+        alone.metrics().rmse_position,
+        batch.metrics(1).rmse_position,
+    );
+    assert!(
+        (a - b).abs() <= RMSE_BOUND * a + RMSE_FLOOR,
+        "RMSE {b} restarted against {a} alone"
+    );
+    assert_eq!(
+        batch.metrics(1).slip_time,
+        alone.metrics().slip_time,
+        "slip time"
+    );
+}

@@ -189,6 +189,39 @@ impl WorldBatch {
         );
     }
 
+    /// Starts robot `slot` (`old`, whose run has ended: [`Self::remove`]d) again from the
+    /// initial state of `entry`, on its cell, while the others go on: the robot settles alone
+    /// in a world of its own (as a run alone does) and its settled bodies take its place.
+    pub fn restart(&mut self, slot: usize, old: &World, entry: &BatchEntry) -> World {
+        let origin = old.friction_map.origin;
+        let alone = World::new(entry.setup, entry.robot, entry.params);
+        let physics = std::mem::replace(&mut self.physics, Box::new(PhysicsWorld::new()));
+        let mut fresh = World::build(
+            physics,
+            self.ground_collider,
+            entry.setup,
+            entry.robot,
+            entry.params,
+            origin,
+        );
+        let shift = Vec3::new(origin[0] as f32, origin[1] as f32, 0.0);
+        for (h, a) in fresh.bodies.iter().zip(&alone.bodies) {
+            let settled = &alone.physics.bodies[*a];
+            let mut pose = *settled.position();
+            pose.translation += shift;
+            let body = &mut fresh.physics.bodies[*h];
+            body.set_position(pose, true);
+            body.set_linvel(settled.linvel(), true);
+            body.set_angvel(settled.angvel(), true);
+        }
+        let own = entry.setup.ground.friction().base.mu_static as f32;
+        fresh.foreign_ground = fresh.physics.colliders[self.ground_collider].friction() != own;
+        fresh.update_contact_hook();
+        let mut robots = Vec::with_capacity(1);
+        self.physics = keep_apart(fresh, slot, &mut self.owner, &mut robots);
+        robots.pop().expect("keep_apart returns the robot")
+    }
+
     fn step_physics<'a>(&mut self, robots: impl Iterator<Item = &'a World>) {
         let maps: Vec<&SurfaceFriction> = robots.map(|r| &r.friction_map).collect();
         let hook = BatchFriction {
