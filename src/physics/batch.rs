@@ -106,13 +106,7 @@ impl WorldBatch {
         };
         let mut robots = Vec::with_capacity(entries.len());
         for (slot, (e, origin)) in entries.iter().zip(origins).enumerate() {
-            let mut world =
-                World::build(physics, ground_collider, e.setup, e.robot, e.params, origin);
-            // The ground collider's μ (Rapier's, for unhooked contacts) is run 0's: a robot
-            // on another μ takes every contact's μ from its own map, through the hook.
-            let own = e.setup.ground.friction().base.mu_static as f32;
-            world.foreign_ground = world.physics.colliders[ground_collider].friction() != own;
-            world.update_contact_hook();
+            let world = World::build(physics, ground_collider, e.setup, e.robot, e.params, origin);
             physics = keep_apart(world, slot, &mut batch.owner, &mut robots);
         }
         batch.physics = physics;
@@ -214,9 +208,6 @@ impl WorldBatch {
             body.set_linvel(settled.linvel(), true);
             body.set_angvel(settled.angvel(), true);
         }
-        let own = entry.setup.ground.friction().base.mu_static as f32;
-        fresh.foreign_ground = fresh.physics.colliders[self.ground_collider].friction() != own;
-        fresh.update_contact_hook();
         let mut robots = Vec::with_capacity(1);
         self.physics = keep_apart(fresh, slot, &mut self.owner, &mut robots);
         robots.pop().expect("keep_apart returns the robot")
@@ -274,13 +265,20 @@ fn check_compatible(entries: &[BatchEntry]) -> Result<(), BatchError> {
 }
 
 /// Puts `world`'s colliders into the batch's groups (they touch the ground and anything else
-/// but no robot's) and records them as `slot`'s; returns the shared world it held.
+/// but no robot's), records them as `slot`'s, and pushes the robot onto `robots`; returns the
+/// shared world it held.
 fn keep_apart(
     mut world: World,
     slot: usize,
     owner: &mut Vec<usize>,
     robots: &mut Vec<World>,
 ) -> Box<PhysicsWorld> {
+    // The ground collider's μ (Rapier's, for unhooked contacts) is run 0's: a robot on another
+    // μ takes every contact's μ from its own map, through the hook.
+    let own = world.friction_map.ground.friction().base.mu_static as f32;
+    let ground = world.friction_map.ground_collider;
+    world.foreign_ground = world.physics.colliders[ground].friction() != own;
+    world.update_contact_hook();
     let physics = &mut *world.physics;
     for body in &world.bodies {
         let colliders: Vec<ColliderHandle> = physics.bodies[*body].colliders().to_vec();
