@@ -133,13 +133,13 @@ impl BatchSimulation {
     }
 
     /// One step of every run still going, as [`Simulation::run`] takes it alone: each run's
-    /// sample of the current instant goes to `on_sample(k, sample)` (the last one with `last`
+    /// sample of the current instant goes to `on_sample(k, sample)`, by value (the last one with `last`
     /// set; `Break` ends the run), then the world steps. `interrupt` ends every run. Returns
     /// whether any run goes on.
     pub fn step(
         &mut self,
         interrupt: &AtomicBool,
-        mut on_sample: impl FnMut(usize, &Sample) -> ControlFlow<()>,
+        mut on_sample: impl FnMut(usize, Sample) -> ControlFlow<()>,
     ) -> bool {
         for k in 0..self.sims.len() {
             if self.removed[k] {
@@ -154,7 +154,7 @@ impl BatchSimulation {
                     sim.interrupt();
                 }
                 sample.last = sim.status().is_some();
-                if on_sample(k, &sample).is_break() {
+                if on_sample(k, sample).is_break() {
                     sim.interrupt();
                 }
                 if sim.status().is_none() {
@@ -178,7 +178,7 @@ impl BatchSimulation {
     pub fn run(
         &mut self,
         interrupt: &AtomicBool,
-        mut on_sample: impl FnMut(usize, &Sample) -> ControlFlow<()>,
+        mut on_sample: impl FnMut(usize, Sample) -> ControlFlow<()>,
     ) -> Vec<Status> {
         while self.step(interrupt, &mut on_sample) {}
         (self.sims.iter())

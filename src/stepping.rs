@@ -265,8 +265,8 @@ impl SimBatch {
         let never = std::sync::atomic::AtomicBool::new(false);
         let (metrics, last) = (&mut self.metrics, &mut self.last);
         self.batch.step(&never, |k, sample| {
-            metrics[k].add(sample);
-            last[k] = Some(sample.clone());
+            metrics[k].add(&sample);
+            last[k] = Some(sample);
             std::ops::ControlFlow::Continue(())
         });
         for k in 0..self.scenes.len() {

@@ -36,7 +36,7 @@ fn batched(scenes: &[Scene], models: &[RobotModel]) -> Vec<(Status, Metrics)> {
     let mut metrics: Vec<Metrics> = scenes.iter().map(|s| Metrics::new(s.physics.dt)).collect();
     let never = AtomicBool::new(false);
     let statuses = batch.run(&never, |k, sample| {
-        metrics[k].add(sample);
+        metrics[k].add(&sample);
         std::ops::ControlFlow::Continue(())
     });
     statuses.into_iter().zip(metrics).collect()

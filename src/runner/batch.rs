@@ -56,7 +56,7 @@ pub fn run_batch(
         let Ok(output) = outputs[k].as_mut() else {
             return ControlFlow::Break(());
         };
-        match output.add(sample) {
+        match output.add(&sample) {
             Ok(()) => ControlFlow::Continue(()),
             Err(stop) => {
                 stops[k] = Some(stop);
@@ -92,7 +92,7 @@ pub fn score_batch(
         .map(|(scene, _)| Metrics::new(scene.physics.dt))
         .collect();
     let statuses = batch.run(interrupt, |k, sample| {
-        metrics[k].add(sample);
+        metrics[k].add(&sample);
         ControlFlow::Continue(())
     });
     Ok((runs.iter().zip(metrics).zip(statuses).enumerate())
