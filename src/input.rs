@@ -145,6 +145,15 @@ pub fn check_file_name(name: &str, max_len: usize) -> Result<(), String> {
     Ok(())
 }
 
+/// Longest error line the command line prints (and Python raises), in characters: a value
+/// echoed whole somewhere (a 100 KB `--set`) is cut here at the latest.
+pub const ERROR_LINE_LIMIT: usize = 2000;
+
+/// The one line that reports `e`: its whole chain (`{:#}`), cut to [`ERROR_LINE_LIMIT`].
+pub fn error_line(e: &anyhow::Error) -> String {
+    shorten(&format!("{e:#}"), ERROR_LINE_LIMIT)
+}
+
 /// `text` cut to at most `max` characters, with an ellipsis and the full length where cut: a
 /// value echoed in an error stays one readable line.
 pub fn shorten(text: &str, max: usize) -> String {

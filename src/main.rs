@@ -88,10 +88,6 @@ enum Command {
     Plot(PlotArgs),
 }
 
-/// The longest error printed, in characters: a value echoed whole somewhere (a 100 KB
-/// `--set`) is cut here at the latest.
-const ERROR_LINE_LIMIT: usize = 2000;
-
 fn main() -> ExitCode {
     // A file-size limit (`ulimit -f`) must fail the write with EFBIG, as a full disk fails it
     // with ENOSPC, instead of killing the process: the run then ends with its documented
@@ -104,11 +100,7 @@ fn main() -> ExitCode {
     match run(Cli::parse().command) {
         Ok(exit) => exit.into(),
         Err(e) => {
-            let message = format!("{e:#}");
-            eprintln!(
-                "error: {}",
-                twmr_sim::input::shorten(&message, ERROR_LINE_LIMIT)
-            );
+            eprintln!("error: {}", twmr_sim::input::error_line(&e));
             exit_code_of_error(&e)
         }
     }

@@ -251,6 +251,39 @@ impl SimBatch {
         &self.observations[k]
     }
 
+    /// Starts run `k` again from the initial state of another `scene` while the others go on
+    /// (a vector environment's reset with a new episode's values, e.g. its μ). The scene may
+    /// change anything but what shapes the shared world: its `[robot]`, `[physics]`,
+    /// `ground.half_size` and `ground.slope` must be those of the run it replaces (the error
+    /// names the first that differs).
+    pub fn reset_run_with(&mut self, k: usize, scene: Scene) -> anyhow::Result<&Observation> {
+        let old = &self.scenes[k];
+        let shaping: [(&str, String, String); 4] = [
+            ("robot", json(&scene.robot), json(&old.robot)),
+            ("physics", json(&scene.physics), json(&old.physics)),
+            (
+                "ground.half_size",
+                scene.ground.half_size.to_string(),
+                old.ground.half_size.to_string(),
+            ),
+            (
+                "ground.slope",
+                json(&scene.ground.slope),
+                json(&old.ground.slope),
+            ),
+        ];
+        if let Some((key, new, was)) = shaping.into_iter().find(|(_, a, b)| a != b) {
+            anyhow::bail!(
+                "run {k} cannot restart with scene {}: its {key} differs from the run's ({new} against {was}); a restart may change anything but [robot], [physics], ground.half_size and ground.slope",
+                scene.name
+            );
+        }
+        let model = load_robot(&scene)?;
+        self.scenes[k] = scene;
+        self.models[k] = model;
+        Ok(self.reset_run(k))
+    }
+
     /// Applies `actions[k]` to run `k` over one physics step (every run at once) and returns
     /// the observations after it. `actions` has one action per run.
     pub fn step(&mut self, actions: &[Action]) -> &[Observation] {
@@ -332,4 +365,9 @@ impl SimBatch {
             self.metrics[k].clone(),
         )
     }
+}
+
+/// A scene table as compact JSON, to compare the tables of two scenes.
+fn json<T: serde::Serialize>(table: &T) -> String {
+    serde_json::to_string(table).unwrap_or_default()
 }

@@ -1,0 +1,90 @@
+"""`twmr.run` against the command line, and errors that name the key."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import twmr
+
+SET = {"ground.mu": 0.2, "duration": 3.0}
+
+
+def test_run_writes_the_csv_of_the_command_line_bit_for_bit(root, twmr_bin, tmp_path):
+    scene = root / "scenes" / "slip_step.toml"
+    cli = tmp_path / "cli"
+    subprocess.run(
+        [str(twmr_bin), "run", str(scene), "--no-rrd", "--out", str(cli)]
+        + [a for k, v in SET.items() for a in ("--set", f"{k}={v}")],
+        check=True,
+        capture_output=True,
+    )
+    ours = twmr.run(scene, set=SET, out=tmp_path / "py")
+    expected = (cli / "slip_step.csv").read_bytes()
+    assert ours.csv_path.read_bytes() == expected
+    # The arrays are the CSV's values, and the summary the CLI's.
+    header = expected.splitlines()[0].decode().split(",")
+    table = np.genfromtxt(cli / "slip_step.csv", delimiter=",", skip_header=1)
+    assert len(ours.columns) == len(header)
+    assert np.array_equal(ours.columns["x"], table[:, header.index("x [m]")])
+    assert ours.units["x"] == "m"
+    cli_summary = json.loads((cli / "slip_step.summary.json").read_text())
+    assert ours.summary["metrics"] == cli_summary["metrics"]
+    assert ours.summary["status"] == "completed"
+
+
+def test_run_without_out_leaves_no_paths_but_the_columns(root):
+    result = twmr.run(root / "scenes" / "circle.toml", set={"duration": 0.5})
+    assert result.csv_path is None
+    assert result.columns["t"][-1] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_a_bad_key_raises_the_command_lines_message(root, twmr_bin, tmp_path):
+    scene = root / "scenes" / "circle.toml"
+    cli = subprocess.run(
+        [str(twmr_bin), "run", str(scene), "--set", "ground.muu=0.3", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert cli.returncode == 2
+    with pytest.raises(twmr.TwmrError) as raised:
+        twmr.Sim(scene, set={"ground.muu": 0.3})
+    message = str(raised.value)
+    assert "ground.muu" in message
+    assert f"error: {message}" in cli.stderr
+    with pytest.raises(twmr.TwmrError, match="ground.muu"):
+        twmr.run(scene, set={"ground.muu": 0.3})
+
+
+def test_a_law_that_raises_stops_the_run_with_its_exception(root):
+    def law(obs, dt):
+        if obs.t > 0.1:
+            raise ZeroDivisionError("the law's own")
+        return twmr.Velocity(obs.v_ref, obs.omega_ref)
+
+    with pytest.raises(ZeroDivisionError, match="the law's own"):
+        twmr.run(root / "scenes" / "circle.toml", set={"duration": 1.0}, law=law)
+
+
+def test_a_sweep_runs_the_files_of_the_command_line(root, tmp_path):
+    result = twmr.sweep(
+        root / "scenes" / "slip_step.toml",
+        out=tmp_path,
+        vary={"ground.mu": [0.1, 0.7]},
+        set={"duration": 1.0},
+        jobs=1,
+    )
+    assert (result.done, result.failed, result.runs) == (2, 0, 2)
+    assert list(result.table["status"]) == ["completed", "completed"]
+    # Run again: both are kept, with the same table.
+    again = twmr.sweep(
+        root / "scenes" / "slip_step.toml",
+        out=tmp_path,
+        vary={"ground.mu": [0.1, 0.7]},
+        set={"duration": 1.0},
+        jobs=1,
+    )
+    assert np.array_equal(again.table["rmse_position"], result.table["rmse_position"])
