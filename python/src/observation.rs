@@ -192,4 +192,3 @@ pub fn fill(row: &mut [f64], m: &Measurement, r: &Reference, last: Option<&Sampl
         *slot = value;
     }
 }
-
