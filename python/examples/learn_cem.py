@@ -2,7 +2,7 @@
 only, on the vector environment (one Rapier world stepping every candidate's episode at once),
 then set against the paper's law at mu = 0.1, 0.2 and 0.7.
 
-    python python/examples/learn_cem.py [--generations 30] [--population 32] [--plot FILE]
+    python python/examples/learn_cem.py [--generations 30] [--population 32] [--plot FILE] [--json FILE]
 
 The policy is a = clip(W f + b, -1, 1), f the environment's 13 features (errors in the robot
 frame, velocities, per-wheel slip and load): 28 numbers. Each generation draws ``population``
@@ -22,7 +22,7 @@ import numpy as np
 
 import twmr
 from twmr.data import slip_tracking_scene
-from twmr.env import OBSERVATION_NAMES, SlipTrackingVectorEnv, _scaled, features
+from twmr.env import OBSERVATION_NAMES, SlipTrackingVectorEnv, scaled_action, features
 
 FEATURES = len(OBSERVATION_NAMES)
 PARAMETERS = 2 * FEATURES + 2
@@ -80,7 +80,7 @@ def policy_law(theta: np.ndarray):
 
     def law(obs, dt):
         a = act(theta, features(obs).reshape(1, -1))[0]
-        v, omega = _scaled(a, "velocity")
+        v, omega = scaled_action(a, "velocity")
         return twmr.Velocity(float(v), float(omega))
 
     return law
@@ -103,8 +103,8 @@ def compare(theta: np.ndarray, mus=(0.1, 0.2, 0.7)):
                 "mu": mu,
                 "learned_rmse": learned["rmse_position"],
                 "paper_rmse": paper["rmse_position"],
-                "learned_slip_time": learned["slip_time_right"] + learned["slip_time_left"],
-                "paper_slip_time": paper["slip_time_right"] + paper["slip_time_left"],
+                "learned_slip_time": sum(learned["slip_time"]),
+                "paper_slip_time": sum(paper["slip_time"]),
             }
         )
     return rows
@@ -116,13 +116,27 @@ def main(argv):
     parser.add_argument("--population", type=int, default=32)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--plot", help="write the learning curve to this PNG (matplotlib)")
-    parser.add_argument("--json", help="write the curve and the comparison to this file")
+    parser.add_argument("--json", help="write the curve, the policy and the comparison to this file")
+    parser.add_argument("--load", help="skip the training: the policy and curve of this --json file")
     args = parser.parse_args(argv[1:])
-    start = time.perf_counter()
-    theta, curve = train(args.generations, args.population, seed=args.seed)
-    elapsed = time.perf_counter() - start
-    zero = zero_return(seed=args.seed)
-    print(f"{args.generations} generations of {args.population} in {elapsed:.1f} s; zero action {zero:.2f}")
+    if args.load:
+        with open(args.load) as f:
+            saved = json.load(f)
+        theta, curve, zero, elapsed = (
+            np.array(saved["theta"]), saved["curve"], saved["zero_return"], saved["seconds"]
+        )
+    else:
+        start = time.perf_counter()
+        theta, curve = train(args.generations, args.population, seed=args.seed)
+        elapsed = time.perf_counter() - start
+        zero = zero_return(seed=args.seed)
+    print(f"{len(curve)} generations of {args.population} in {elapsed:.1f} s; zero action {zero:.2f}")
+    saved = {"curve": curve, "zero_return": zero, "theta": list(map(float, theta)),
+             "seconds": elapsed, "generations": len(curve), "population": args.population,
+             "seed": args.seed}
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(saved, f, indent=1)
     rows = compare(theta)
     print("mu    learned RMSE  paper RMSE  learned slip  paper slip")
     for r in rows:
@@ -132,13 +146,7 @@ def main(argv):
         )
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(
-                {"curve": curve, "zero_return": zero, "theta": theta.tolist(), "compare": rows,
-                 "seconds": elapsed, "generations": args.generations,
-                 "population": args.population, "seed": args.seed},
-                f,
-                indent=1,
-            )
+            json.dump({**saved, "compare": rows}, f, indent=1)
     if args.plot:
         import matplotlib
 

@@ -70,21 +70,19 @@ def test_a_law_that_raises_stops_the_run_with_its_exception(root):
 
 
 def test_a_sweep_runs_the_files_of_the_command_line(root, tmp_path):
-    result = twmr.sweep(
-        root / "scenes" / "slip_step.toml",
-        out=tmp_path,
-        vary={"ground.mu": [0.1, 0.7]},
-        set={"duration": 1.0},
-        jobs=1,
-    )
+    def sweep():
+        return twmr.sweep(
+            root / "scenes" / "slip_step.toml",
+            out=tmp_path,
+            vary={"ground.mu": [0.1, 0.7]},
+            set={"duration": 3.5, "ground.patches": []},
+            jobs=1,
+        )
+
+    result = sweep()
     assert (result.done, result.failed, result.runs) == (2, 0, 2)
     assert list(result.table["status"]) == ["completed", "completed"]
+    assert result.table["slip_time_right"][0] > result.table["slip_time_right"][1]  # ice slips
     # Run again: both are kept, with the same table.
-    again = twmr.sweep(
-        root / "scenes" / "slip_step.toml",
-        out=tmp_path,
-        vary={"ground.mu": [0.1, 0.7]},
-        set={"duration": 1.0},
-        jobs=1,
-    )
+    again = sweep()
     assert np.array_equal(again.table["rmse_position"], result.table["rmse_position"])

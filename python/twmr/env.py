@@ -15,7 +15,9 @@ anew each episode, so that a policy must handle varying slip.
   over an episode times the period, the slip time sampled at the control rate), dtau the change
   of the applied torques (N*m) since the last step.
 - **Episode**: the scene's 10 s (truncated), or terminated early where the robot tips over,
-  the state diverges, or the position error exceeds ``max_error`` (2 m).
+  the state diverges, or the position error exceeds ``max_error`` (2 m). A terminated episode
+  pays at once for the steps it leaves: W_POSITION max_error^2 per step left, as if it stayed
+  at that error to the end (else ending early would pay better than tracking badly).
 - **Friction**: ``ground.mu`` uniform in ``mu_range`` (0.05 to 1.0) per episode, from the
   environment's seeded generator.
 
@@ -27,7 +29,8 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Dict, Optional, Tuple, Union
+from dataclasses import dataclass
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import gymnasium as gym
 import numpy as np
@@ -103,6 +106,13 @@ def reward(obs, previous_torque: np.ndarray) -> np.ndarray:
     )
 
 
+def failure_penalty(t, duration, control_period, max_error):
+    """What a terminated episode pays for the steps it leaves from ``t`` on: W_POSITION
+    max_error^2 per control period up to ``duration``."""
+    left = np.maximum(np.asarray(duration) - t, 0.0) / control_period
+    return W_POSITION * max_error**2 * np.round(left)
+
+
 def _spaces(action_mode: str) -> Tuple[spaces.Box, spaces.Box]:
     if action_mode not in ("velocity", "torque"):
         raise ValueError(f"action_mode {action_mode!r}: expected 'velocity' or 'torque'")
@@ -111,7 +121,7 @@ def _spaces(action_mode: str) -> Tuple[spaces.Box, spaces.Box]:
     return observation, action
 
 
-def _scaled(action: np.ndarray, action_mode: str) -> np.ndarray:
+def scaled_action(action: np.ndarray, action_mode: str) -> np.ndarray:
     """Physical actions of normalised ones (clipped to [-1, 1]), shape (..., 2)."""
     a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
     if action_mode == "velocity":
@@ -128,6 +138,59 @@ def _steps(control_period: float, dt: float) -> int:
     return n
 
 
+@dataclass(frozen=True)
+class Task:
+    """What both environments are made of: the scene and its overrides, the friction range,
+    the action mode, the control period and the error that ends an episode; with the scene's
+    physics step count per action and its duration."""
+
+    scene: str
+    overrides: List[str]
+    mu_range: Tuple[float, float]
+    action_mode: str
+    control_period: float
+    max_error: float
+    steps_per_action: int
+    duration: float
+
+    @staticmethod
+    def of(scene, set, mu_range, action_mode, control_period, max_error) -> "Task":
+        path = os.fspath(scene) if scene is not None else str(slip_tracking_scene())
+        overrides = override_list(set)
+        _spaces(action_mode)  # checks the mode
+        resolved = Sim(path, overrides).scene
+        return Task(
+            scene=path,
+            overrides=overrides,
+            mu_range=(float(mu_range[0]), float(mu_range[1])),
+            action_mode=action_mode,
+            control_period=float(control_period),
+            max_error=float(max_error),
+            steps_per_action=_steps(control_period, resolved["physics"]["dt"]),
+            duration=float(resolved["duration"]),
+        )
+
+    def draw_mu(self, rng: np.random.Generator) -> float:
+        return float(rng.uniform(*self.mu_range))
+
+    def overrides_with(self, mu: float) -> List[str]:
+        return self.overrides + [f"ground.mu={float(mu)!r}"]
+
+    def command(self, action) -> Tuple[str, np.ndarray]:
+        """The kind and physical values of normalised action(s)."""
+        kind = "velocity" if self.action_mode == "velocity" else "torque"
+        return kind, scaled_action(action, self.action_mode)
+
+    def ends(self, obs, failed) -> Tuple[np.ndarray, np.ndarray]:
+        """The position error and whether the episode(s) at ``obs`` terminate."""
+        error = np.hypot(obs.e_x, obs.e_y)
+        return error, np.asarray(failed) | (error > self.max_error)
+
+    def penalty(self, t) -> np.ndarray:
+        """What a terminated episode pays for the steps it leaves from ``t`` on."""
+        return failure_penalty(t, self.duration, self.control_period, self.max_error)
+
+
 class SlipTrackingEnv(gym.Env):
     """One episode at a time (``twmr.Sim``); see the module's documentation."""
 
@@ -142,27 +205,20 @@ class SlipTrackingEnv(gym.Env):
         control_period: float = 0.02,
         max_error: float = 2.0,
     ):
-        self.scene_path = os.fspath(scene) if scene is not None else str(slip_tracking_scene())
-        self.overrides = override_list(set)
-        self.mu_range = (float(mu_range[0]), float(mu_range[1]))
-        self.action_mode = action_mode
-        self.max_error = float(max_error)
+        self.task = Task.of(scene, set, mu_range, action_mode, control_period, max_error)
         self.observation_space, self.action_space = _spaces(action_mode)
         self.sim: Optional[Sim] = None
         self.mu = float("nan")
-        probe = Sim(self.scene_path, self.overrides)
-        self.steps_per_action = _steps(control_period, probe.scene["physics"]["dt"])
-        self.control_period = control_period
         self._torque = np.zeros(2)
 
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None
     ) -> Tuple[np.ndarray, Dict[str, Any]]:
         super().reset(seed=seed)
-        self.mu = float(self.np_random.uniform(*self.mu_range))
+        self.mu = self.task.draw_mu(self.np_random)
         if options and "mu" in options:
             self.mu = float(options["mu"])
-        self.sim = Sim(self.scene_path, self.overrides + [f"ground.mu={self.mu!r}"])
+        self.sim = Sim(self.task.scene, self.task.overrides_with(self.mu))
         obs = self.sim.observation
         self._torque = np.zeros(2)
         return features(obs), {"mu": self.mu, "t": float(obs.t)}
@@ -170,16 +226,18 @@ class SlipTrackingEnv(gym.Env):
     def step(self, action):
         if self.sim is None:
             raise RuntimeError("SlipTrackingEnv.step before reset")
-        a, b = _scaled(action, self.action_mode)
-        command = Velocity(a, b) if self.action_mode == "velocity" else Torque(a, b)
-        obs = self.sim.step(command, n=self.steps_per_action)
+        kind, (a, b) = self.task.command(action)
+        command = Velocity(a, b) if kind == "velocity" else Torque(a, b)
+        obs = self.sim.step(command, n=self.task.steps_per_action)
         r = float(reward(obs, self._torque))
         self._torque = np.array(obs.torque)
         status = self.sim.status
-        error = math.hypot(obs.e_x, obs.e_y)
-        terminated = bool((status is not None and status[0] in FAILED) or error > self.max_error)
+        error, terminated = self.task.ends(obs, status is not None and status[0] in FAILED)
+        terminated = bool(terminated)
         truncated = bool(status is not None and not terminated)
-        info = {"mu": self.mu, "t": float(obs.t), "position_error": error}
+        if terminated:
+            r -= float(self.task.penalty(obs.t))
+        info = {"mu": self.mu, "t": float(obs.t), "position_error": float(error)}
         return features(obs), r, terminated, truncated, info
 
 
@@ -203,38 +261,27 @@ class SlipTrackingVectorEnv(VectorEnv):
         if num_envs < 1:
             raise ValueError(f"num_envs {num_envs}: expected at least 1")
         self.num_envs = num_envs
-        self.scene_path = os.fspath(scene) if scene is not None else str(slip_tracking_scene())
-        self.overrides = override_list(set)
-        self.mu_range = (float(mu_range[0]), float(mu_range[1]))
-        self.action_mode = action_mode
-        self.max_error = float(max_error)
+        self.task = Task.of(scene, set, mu_range, action_mode, control_period, max_error)
         self.single_observation_space, self.single_action_space = _spaces(action_mode)
         self.observation_space = gym.vector.utils.batch_space(
             self.single_observation_space, num_envs
         )
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
-        self.control_period = control_period
         self.batch: Optional[SimBatch] = None
         self.mu = np.full(num_envs, np.nan)
         self._torque = np.zeros((num_envs, 2))
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._np_random = None
-        self.steps_per_action = 0
 
-    def _draw(self) -> float:
-        return float(self.np_random.uniform(*self.mu_range))
-
-    def _set(self, mu: float):
-        return self.overrides + [f"ground.mu={float(mu)!r}"]
+    @property
+    def steps_per_action(self) -> int:
+        return self.task.steps_per_action
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
         if seed is not None or self._np_random is None:
             self._np_random, _ = gym.utils.seeding.np_random(seed)
-        self.mu = np.array([self._draw() for _ in range(self.num_envs)])
-        self.batch = SimBatch([(self.scene_path, self._set(m)) for m in self.mu])
-        if not self.steps_per_action:
-            dt = Sim(self.scene_path, self.overrides).scene["physics"]["dt"]
-            self.steps_per_action = _steps(self.control_period, dt)
+        self.mu = np.array([self.task.draw_mu(self.np_random) for _ in range(self.num_envs)])
+        self.batch = SimBatch([(self.task.scene, self.task.overrides_with(m)) for m in self.mu])
         obs = self.batch.observations
         self._torque = np.zeros((self.num_envs, 2))
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
@@ -243,19 +290,18 @@ class SlipTrackingVectorEnv(VectorEnv):
     def step(self, actions):
         if self.batch is None:
             raise RuntimeError("SlipTrackingVectorEnv.step before reset")
-        values = _scaled(np.asarray(actions).reshape(self.num_envs, 2), self.action_mode)
-        kind = "velocity" if self.action_mode == "velocity" else "torque"
-        obs = self.batch.step(values, kind=kind, n=self.steps_per_action).copy()
+        kind, values = self.task.command(np.asarray(actions).reshape(self.num_envs, 2))
+        obs = self.batch.step(values, kind=kind, n=self.task.steps_per_action).copy()
         rewards = reward(obs, self._torque)
         self._torque = np.array(obs.torque)
-        error = np.hypot(obs.e_x, obs.e_y)
         status = [self.batch.status(k) for k in range(self.num_envs)]
         failed = np.array([s is not None and s[0] in FAILED for s in status])
         ended = np.array([s is not None for s in status])
-        terminated = failed | (error > self.max_error)
+        error, terminated = self.task.ends(obs, failed)
         truncated = ended & ~terminated
+        rewards -= np.where(terminated, self.task.penalty(obs.t), 0.0)
         for k in np.flatnonzero(self._autoreset):
-            self.mu[k] = self._draw()
+            self.mu[k] = self.task.draw_mu(self.np_random)
             obs[k] = self.batch.reset_run(int(k), set={"ground.mu": float(self.mu[k])})
             self._torque[k] = 0.0
             rewards[k], terminated[k], truncated[k] = 0.0, False, False
