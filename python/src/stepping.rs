@@ -4,7 +4,7 @@
 
 use std::sync::{Mutex, MutexGuard};
 
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 use twmr_sim::stepping::{Observation, Sim, SimBatch};
@@ -29,10 +29,12 @@ pub fn action(kind: u8, a: f64, b: f64) -> PyResult<Action> {
     })
 }
 
-fn row<'py>(py: Python<'py>, o: &Observation, last: Option<&Sample>) -> Bound<'py, PyArray1<f64>> {
+/// One observation's row as a list of floats (cheaper than an array for one row: a law in
+/// Python reads its fields as Python floats).
+fn row(o: &Observation, last: Option<&Sample>) -> Vec<f64> {
     let mut values = vec![0.0; width()];
     fill(&mut values, &o.measurement, &o.reference, last);
-    PyArray1::from_vec(py, values)
+    values
 }
 
 fn rows<'py>(py: Python<'py>, batch: &SimBatch) -> Bound<'py, PyArray2<f64>> {
@@ -75,23 +77,16 @@ impl RawSim {
         })
     }
 
-    fn reset<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    fn reset<'py>(&self, py: Python<'py>) -> Vec<f64> {
         let mut guard = self.lock();
         let sim: &mut Sim = &mut guard;
         let o = *py.detach(|| sim.reset());
-        row(py, &o, None)
+        row(&o, None)
     }
 
     /// Steps `n` times with the action `(kind, a, b)` (n > 1: the same action held, between
     /// control updates say); the row after the last step.
-    fn step<'py>(
-        &self,
-        py: Python<'py>,
-        kind: u8,
-        a: f64,
-        b: f64,
-        n: usize,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn step<'py>(&self, py: Python<'py>, kind: u8, a: f64, b: f64, n: usize) -> PyResult<Vec<f64>> {
         let action = action(kind, a, b)?;
         let mut guard = self.lock();
         let sim: &mut Sim = &mut guard;
@@ -104,12 +99,12 @@ impl RawSim {
             }
             *sim.observation()
         });
-        Ok(row(py, &o, sim.last_sample()))
+        Ok(row(&o, sim.last_sample()))
     }
 
-    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    fn observation(&self) -> Vec<f64> {
         let sim = self.lock();
-        row(py, sim.observation(), sim.last_sample())
+        row(sim.observation(), sim.last_sample())
     }
 
     /// `None` while the run goes on, else `(name, reason)`.
@@ -191,7 +186,7 @@ impl RawSimBatch {
         k: usize,
         scene: Option<std::path::PathBuf>,
         overrides: Vec<String>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> PyResult<Vec<f64>> {
         let mut guard = self.checked(k)?;
         let batch = &mut guard.batch;
         let o = match scene {
@@ -202,7 +197,7 @@ impl RawSimBatch {
                     .map_err(error)?
             }
         };
-        Ok(row(py, &o, None))
+        Ok(row(&o, None))
     }
 
     /// `n` physics steps of every run: `kind` the action kind of all runs, `values` one

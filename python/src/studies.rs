@@ -62,7 +62,6 @@ impl Controller for PythonLaw {
         Python::attach(|py| {
             let mut row = vec![0.0; width()];
             fill(&mut row, input.measurement, input.reference, None);
-            let row = numpy::PyArray1::from_vec(py, row);
             let answer = self
                 .update
                 .call1(py, (row, input.dt))

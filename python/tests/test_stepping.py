@@ -59,8 +59,9 @@ def test_observations_have_named_fields_in_the_documented_units(root):
     assert twmr.FIELDS["normal_force"].values == 2
     assert obs["x"] == obs.x
     # Every field is filled: the row is as wide as its fields.
-    assert obs.dtype == twmr.OBSERVATION_DTYPE
+    assert obs.as_record().dtype == twmr.OBSERVATION_DTYPE
     assert all(np.all(np.isfinite(obs[name])) for name in twmr.FIELDS)
+    assert obs.as_record().slip_ratio.tolist() == obs.slip_ratio.tolist()
     assert obs.torque.tolist() != [0.0, 0.0] and obs.slipping.tolist() == [0.0, 0.0]
 
 
@@ -72,7 +73,7 @@ def test_a_batch_of_one_is_the_sim_bit_for_bit(root):
         action = (0.6 + 0.001 * i, 0.05)
         a = sim.step(twmr.Velocity(*action))
         b = batch.step(np.array([action]))[0]
-        assert a.tobytes() == b.tobytes()
+        assert a.values == b.values
     assert batch.summary(0)["metrics"] == sim.summary()["metrics"]
 
 

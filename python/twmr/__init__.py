@@ -5,7 +5,7 @@ analytic slip model, from Python.
   CSV columns as numpy arrays (``.dataframe()`` with pandas).
 - ``twmr.sweep(file, ...)``, ``twmr.tune(file, ...)``: the command line's studies, same files.
 - ``twmr.Sim(scene, set=...)``: the stepping API, ``reset()``, ``step(action)``,
-  ``observation`` (a numpy record with named fields, units in ``twmr.FIELDS``).
+  ``observation`` (named fields, units in ``twmr.FIELDS``).
 - ``twmr.SimBatch([...])``: many scenes stepped at once in one world.
 - ``twmr.env``: the Gymnasium environment ``twmr/SlipTracking-v0`` and its vector form.
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from ._twmr import TwmrError, version as _version
 from .actions import Builtin, LimitedTorque, Torque, Velocity
-from .observation import FIELDS, OBSERVATION_DTYPE
+from .observation import FIELDS, OBSERVATION_DTYPE, Observation
 from .stepping import Sim, SimBatch
 from .studies import RunResult, SweepResult, TuneResult, run, sweep, tune
 
@@ -28,6 +28,7 @@ __all__ = [
     "FIELDS",
     "LimitedTorque",
     "OBSERVATION_DTYPE",
+    "Observation",
     "RunResult",
     "Sim",
     "SimBatch",

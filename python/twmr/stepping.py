@@ -10,7 +10,7 @@ import numpy as np
 
 from . import _twmr
 from .actions import KIND_NAMES, Action, encode
-from .observation import record, records
+from .observation import Observation, Observations
 from .overrides import Overrides, override_list
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -28,22 +28,22 @@ class Sim:
 
     def __init__(self, scene: PathLike, set: Overrides = None):
         self._raw = _twmr.RawSim(os.fspath(scene), override_list(set))
-        self._observation = record(self._raw.observation())
+        self._observation = Observation(self._raw.observation())
 
-    def reset(self) -> np.record:
+    def reset(self) -> Observation:
         """Starts the scene again (bit for bit as a new ``Sim``); the first observation."""
-        self._observation = record(self._raw.reset())
+        self._observation = Observation(self._raw.reset())
         return self._observation
 
-    def step(self, action: Action = None, n: int = 1) -> np.record:
+    def step(self, action: Action = None, n: int = 1) -> Observation:
         """Applies ``action`` (``None``: the built-in controller) over ``n`` physics steps;
         the observation after them. Once the run has ended it changes nothing."""
         kind, a, b = encode(action)
-        self._observation = record(self._raw.step(kind, a, b, n))
+        self._observation = Observation(self._raw.step(kind, a, b, n))
         return self._observation
 
     @property
-    def observation(self) -> np.record:
+    def observation(self) -> Observation:
         """The current observation (fields and units: ``twmr.FIELDS``)."""
         return self._observation
 
@@ -76,7 +76,7 @@ class Sim:
 class SimBatch:
     """Many scenes stepped together, their robots in one Rapier world (``docs/batch.md``):
     ``step(values, kind=...)`` takes one ``(a, b)`` row per run and returns one observation
-    per run (a numpy record array: ``obs.x`` has shape (K,)). A batch of one is ``Sim`` bit
+    per run (``Observations``: ``obs.x`` has shape (K,), ``obs[k]`` is run k's). A batch of one is ``Sim`` bit
     for bit; in a larger one each run is within a stated bound of the run alone.
 
     ``scenes``: one entry per run, a scene path or ``(path, overrides)``.
@@ -91,31 +91,31 @@ class SimBatch:
                 path, overrides = s, None
             self._specs.append((os.fspath(path), override_list(overrides)))
         self._raw = _twmr.RawSimBatch(self._specs)
-        self._observations = records(self._raw.observations())
+        self._observations = Observations(self._raw.observations())
 
     def __len__(self) -> int:
         return len(self._specs)
 
-    def reset(self) -> np.recarray:
+    def reset(self) -> Observations:
         """Starts every run again; their first observations."""
-        self._observations = records(self._raw.reset())
+        self._observations = Observations(self._raw.reset())
         return self._observations
 
-    def reset_run(self, k: int, set: Overrides = None) -> np.record:
+    def reset_run(self, k: int, set: Overrides = None) -> Observation:
         """Starts run ``k`` again while the others go on (a vector environment's reset), with
         ``set`` on top of its scene's overrides if given (anything but what shapes the shared
         world: ``[robot]``, ``[physics]``, ``ground.half_size``, ``ground.slope``)."""
         if set is None:
-            row = self._raw.reset_run(k)
+            self._raw.reset_run(k)
         else:
             path, overrides = self._specs[k]
-            row = self._raw.reset_run(k, path, overrides + override_list(set))
-        self._observations = records(self._raw.observations())
-        return record(row)
+            self._raw.reset_run(k, path, overrides + override_list(set))
+        self._observations = Observations(self._raw.observations())
+        return self._observations[k]
 
     def step(
         self, values: Optional[np.ndarray] = None, kind: str = "velocity", n: int = 1
-    ) -> np.recarray:
+    ) -> Observations:
         """``n`` physics steps of every run: ``values`` of shape (K, 2), each run's ``(v,
         omega)`` (``kind="velocity"``), ``(right, left)`` torques (``"torque"``,
         ``"limited_torque"``), or nothing with ``kind="builtin"``."""
@@ -125,11 +125,11 @@ class SimBatch:
         if values is None:
             values = np.zeros((len(self), 2))
         values = np.ascontiguousarray(values, dtype=np.float64).reshape(len(self), 2)
-        self._observations = records(self._raw.step(code, values, n))
+        self._observations = Observations(self._raw.step(code, values, n))
         return self._observations
 
     @property
-    def observations(self) -> np.recarray:
+    def observations(self) -> Observations:
         """Every run's current observation."""
         return self._observations
 

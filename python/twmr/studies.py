@@ -15,14 +15,14 @@ import numpy as np
 
 from . import _twmr
 from .actions import Action, encode
-from .observation import record
+from .observation import Observation
 from .overrides import Overrides, override_list, toml_value
 
 PathLike = Union[str, "os.PathLike[str]"]
 
 #: A law written in Python: ``law(observation, dt) -> action``, called at every control
 #: update with the observation (fields of ``twmr.FIELDS``) and the control period (s).
-Law = Callable[[np.record, float], Action]
+Law = Callable[[Observation, float], Action]
 
 
 def read_table(path: PathLike) -> Tuple[Dict[str, np.ndarray], Dict[str, str]]:
@@ -91,8 +91,8 @@ def run(
     native_law = None
     if law is not None:
 
-        def native_law(row: np.ndarray, dt: float) -> Tuple[int, float, float]:
-            return encode(law(record(row), dt))
+        def native_law(row: List[float], dt: float) -> Tuple[int, float, float]:
+            return encode(law(Observation(row), dt))
 
     if out is None:
         with tempfile.TemporaryDirectory(prefix="twmr-run-") as tmp:
