@@ -32,7 +32,7 @@ use crate::law::Action;
 use crate::measurement::Measurement;
 use crate::metrics::Metrics;
 use crate::robot::RobotModel;
-use crate::runner::load_robot;
+use crate::runner::{RunOptions, RunReport, SceneRun, Stop, load_robot};
 use crate::sample::{Sample, Status};
 use crate::scene::Scene;
 use crate::sim::Simulation;
@@ -59,6 +59,17 @@ pub struct Sim {
     metrics: Metrics,
     observation: Observation,
     last: Option<Sample>,
+    recording: Recording,
+}
+
+/// Where a [`Sim`]'s outputs stand.
+enum Recording {
+    /// None asked for.
+    Off,
+    /// Being written; a failure of a file is kept for the end.
+    On(Box<SceneRun>, Option<Stop>),
+    /// Written (or failed) when the run ended.
+    Done(Box<anyhow::Result<RunReport>>),
 }
 
 impl Sim {
@@ -82,11 +93,53 @@ impl Sim {
             sim,
             observation,
             last: None,
+            recording: Recording::Off,
         })
+    }
+
+    /// Writes what `twmr run` writes for this run (the `.rrd`, the CSV, the summary and, with
+    /// `analytic.enabled`, the comparison; `options.rrd` and `options.csv` say which) into
+    /// `options.out_dir`, committed when the run ends ([`Self::finish`] ends it early, as an
+    /// interrupted run). Only before the first step: after [`Self::new`] or [`Self::reset`].
+    /// A run stepped with [`Action::Builtin`] throughout writes `twmr run`'s files byte for
+    /// byte.
+    pub fn record(&mut self, options: &RunOptions) -> anyhow::Result<()> {
+        if self.sim.steps_taken() > 0 {
+            anyhow::bail!(
+                "Sim::record after {} steps: a recording starts before the first step (after new or reset)",
+                self.sim.steps_taken()
+            );
+        }
+        let run = SceneRun::open(&self.scene, &self.model, self.sim.ground(), options)?;
+        self.recording = Recording::On(Box::new(run), None);
+        Ok(())
+    }
+
+    /// Ends the recording now: a run still going is written as interrupted. Returns the
+    /// report of what was written (`None` without a recording).
+    pub fn finish(&mut self) -> Option<anyhow::Result<RunReport>> {
+        self.end_recording(Status::Interrupted);
+        match std::mem::replace(&mut self.recording, Recording::Off) {
+            Recording::Done(report) => Some(*report),
+            _ => None,
+        }
+    }
+
+    fn end_recording(&mut self, status: Status) {
+        if let Recording::On(..) = self.recording {
+            let Recording::On(run, stop) = std::mem::replace(&mut self.recording, Recording::Off)
+            else {
+                unreachable!("matched above")
+            };
+            let result = stop.map_or(Ok(status), Err);
+            let report = run.finish(result, self.sim.steps_taken());
+            self.recording = Recording::Done(Box::new(report));
+        }
     }
 
     /// Starts the scene again from its initial state (the same as a new `Sim`: bit for bit).
     pub fn reset(&mut self) -> &Observation {
+        self.end_recording(Status::Interrupted);
         self.sim = Simulation::new(&self.scene, &self.model);
         self.metrics = Metrics::new(self.scene.physics.dt);
         self.last = None;
@@ -100,9 +153,17 @@ impl Sim {
         self.sim.set_action(action);
         if let Some(sample) = self.sim.step() {
             self.metrics.add(&sample);
+            if let Recording::On(run, stop @ None) = &mut self.recording
+                && let Err(e) = run.add(&sample)
+            {
+                *stop = Some(e);
+            }
             self.last = Some(sample);
             self.sim.advance();
             self.observation = observe(&mut self.sim);
+            if let Some(status) = self.sim.status().cloned() {
+                self.end_recording(status);
+            }
         }
         &self.observation
     }

@@ -6,7 +6,7 @@ mod common;
 use twmr_sim::control::backstepping::{TrackingError, kanayama};
 use twmr_sim::sim::Simulation;
 use twmr_sim::stepping::Sim;
-use twmr_sim::{Action, ControlInput};
+use twmr_sim::{Action, ControlInput, RunOptions, Status, run_scene};
 
 /// Q's pose at every step of a run.
 fn poses(sim: &mut Simulation) -> Vec<[f64; 3]> {
@@ -68,6 +68,51 @@ fn the_stepping_api_with_the_builtin_action_is_the_run() {
         assert!(seen == reference, "pass {pass}: the stepped run differs");
         sim.reset();
     }
+}
+
+/// A stepped run recorded (`Sim::record`) with the built-in action writes the files of
+/// `twmr run` byte for byte; a recording asked for after the first step is refused, and one
+/// ended early is written as interrupted.
+#[test]
+fn a_recorded_sim_writes_the_files_of_the_run() {
+    let scene = common::scene("scenes/slip_step.toml", &["duration=1.5"]);
+    let model = common::robot(&scene);
+    let dir = tempfile::tempdir().expect("temp dir");
+    let options = |name: &str| RunOptions {
+        out_dir: dir.path().join(name),
+        ..RunOptions::default()
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    run_scene(&scene, &model, &options("run"), &stop, |_| {}).expect("the run writes");
+    let mut sim = Sim::new(scene.clone()).expect("scene runs");
+    sim.record(&options("sim")).expect("outputs open");
+    while sim.status().is_none() {
+        sim.step(Action::Builtin);
+    }
+    let report = sim.finish().expect("recorded").expect("written");
+    assert_eq!(report.summary.status, Status::Completed);
+    for file in ["slip_step.csv", "slip_step.summary.json", "slip_step.rrd"] {
+        let read = |name: &str| std::fs::read(dir.path().join(name).join(file)).expect(file);
+        if file.ends_with(".rrd") {
+            assert!(read("sim").len() > 10_000, "a recording was written");
+        } else {
+            assert!(read("sim") == read("run"), "{file} differs from the run's");
+        }
+    }
+    let mut late = Sim::new(scene).expect("scene runs");
+    late.step(Action::Builtin);
+    let refused = late
+        .record(&options("late"))
+        .expect_err("refused after a step");
+    assert!(
+        refused.to_string().contains("before the first step"),
+        "{refused}"
+    );
+    late.reset();
+    late.record(&options("early")).expect("outputs open");
+    late.step(Action::Builtin);
+    let early = late.finish().expect("recorded").expect("written");
+    assert_eq!(early.summary.status, Status::Interrupted);
 }
 
 /// Equal wheel torques τ from rest on grippy flat ground accelerate the robot at the closed

@@ -123,6 +123,28 @@ impl RawSim {
     fn steps_per_control(&self) -> usize {
         self.lock().scene().steps_per_control()
     }
+
+    /// Writes the run's files into `out` (`rrd`, `csv`), committed when the run ends.
+    fn record(&self, out: std::path::PathBuf, rrd: bool, csv: bool) -> PyResult<()> {
+        let options = twmr_sim::RunOptions {
+            out_dir: out,
+            rrd,
+            csv,
+            ..twmr_sim::RunOptions::default()
+        };
+        self.lock().record(&options).map_err(error)
+    }
+
+    /// Ends the recording (a run still going as interrupted): `(summary, csv, rrd,
+    /// compare)` of what was written, or `None` without a recording.
+    fn finish(&self, py: Python<'_>) -> PyResult<Option<crate::studies::Written>> {
+        let mut guard = self.lock();
+        let sim: &mut Sim = &mut guard;
+        match py.detach(|| sim.finish()) {
+            None => Ok(None),
+            Some(report) => Ok(Some(crate::studies::written(report.map_err(error)?))),
+        }
+    }
 }
 
 /// `(name, reason)` of a status: `("completed", "")`, `("diverged", "…")`.

@@ -80,7 +80,6 @@ impl Controller for PythonLaw {
 /// controller). Returns the summary (JSON) and the paths written.
 #[pyfunction]
 #[pyo3(signature = (scene, overrides, out, rrd, csv, law=None))]
-#[allow(clippy::type_complexity)]
 pub fn run(
     py: Python<'_>,
     scene: PathBuf,
@@ -89,7 +88,7 @@ pub fn run(
     rrd: bool,
     csv: bool,
     law: Option<Py<PyAny>>,
-) -> PyResult<(String, Option<PathBuf>, Option<PathBuf>, Option<PathBuf>)> {
+) -> PyResult<Written> {
     let scene = load_scene(&scene, &overrides)?;
     let model = py.detach(|| load_robot(&scene)).map_err(error)?;
     let options = RunOptions {
@@ -113,10 +112,17 @@ pub fn run(
     if let Some(e) = failure.lock().expect("not poisoned").take() {
         return Err(e);
     }
-    let report = report.map_err(error)?;
+    Ok(written(report.map_err(error)?))
+}
+
+/// What a run wrote: its summary (JSON) and the paths of its CSV, recording and comparison.
+pub type Written = (String, Option<PathBuf>, Option<PathBuf>, Option<PathBuf>);
+
+/// [`Written`] of a run's report.
+pub fn written(report: twmr_sim::RunReport) -> Written {
     let summary = serde_json::to_string(&report.summary).unwrap_or_default();
     let compare = report.comparison.map(|(_, path)| path);
-    Ok((summary, report.csv_path, report.rrd_path, compare))
+    (summary, report.csv_path, report.rrd_path, compare)
 }
 
 /// A sweep as `twmr sweep` runs it. Returns the sweep's folder, and the counts of runs done,

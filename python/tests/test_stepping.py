@@ -48,6 +48,30 @@ def test_stepping_the_built_in_controller_is_the_run(root):
     assert sim.step(twmr.Torque(1.0, 1.0)) == before
 
 
+def test_a_recorded_sim_writes_the_files_of_the_command_line(root, twmr_bin, tmp_path):
+    import subprocess
+
+    scene = root / "scenes" / "slip_step.toml"
+    subprocess.run(
+        [str(twmr_bin), "run", str(scene), "--set", "duration=1.5", "--out", str(tmp_path / "cli")],
+        check=True,
+        capture_output=True,
+    )
+    sim = twmr.Sim(scene, set={"duration": 1.5}, record=tmp_path / "py")
+    while not sim.done:
+        sim.step()
+    written = sim.finish()
+    assert written["summary"]["status"] == "completed"
+    for name in ("slip_step.csv", "slip_step.summary.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    assert (tmp_path / "py" / "slip_step.rrd").stat().st_size > 10_000
+    # Ended early: written as interrupted.
+    sim = twmr.Sim(scene, set={"duration": 1.5}, record=tmp_path / "early", rrd=False)
+    sim.step(n=100)
+    assert sim.finish()["summary"]["status"] == "interrupted"
+    assert not (tmp_path / "early" / "slip_step.rrd").exists()
+
+
 def test_observations_have_named_fields_in_the_documented_units(root):
     sim = twmr.Sim(root / "scenes" / "circle_on_path.toml")
     obs = sim.step(twmr.Velocity(1.0, 0.1), n=100)

@@ -24,16 +24,43 @@ class Sim:
     ``controller.rate`` is below the physics rate, an action counts at the control updates
     only (``steps_per_control`` steps apart) and the last is held between them, as in a run.
     A run stepped with ``twmr.Builtin()`` throughout is ``twmr run``'s bit for bit.
+
+    ``record="out"`` writes what ``twmr run`` writes (``<scene>.rrd`` with ``rrd``, ``.csv``
+    with ``csv``, the summary; ``.compare.json`` with ``analytic.enabled``) into that folder,
+    committed when the run ends (or at ``finish()``).
     """
 
-    def __init__(self, scene: PathLike, set: Overrides = None):
+    def __init__(
+        self,
+        scene: PathLike,
+        set: Overrides = None,
+        record: Optional[PathLike] = None,
+        rrd: bool = True,
+        csv: bool = True,
+    ):
         self._raw = _twmr.RawSim(os.fspath(scene), override_list(set))
+        self._record = (os.fspath(record), rrd, csv) if record is not None else None
+        if self._record:
+            self._raw.record(*self._record)
         self._observation = Observation(self._raw.observation())
 
     def reset(self) -> Observation:
-        """Starts the scene again (bit for bit as a new ``Sim``); the first observation."""
+        """Starts the scene again (bit for bit as a new ``Sim``); the first observation. With
+        ``record=``, the run so far is written as interrupted and the new one recorded."""
         self._observation = Observation(self._raw.reset())
+        if self._record:
+            self._raw.record(*self._record)
         return self._observation
+
+    def finish(self) -> Optional[Dict[str, Any]]:
+        """With ``record=``: ends the recording (a run still going is written as interrupted)
+        and returns what was written, ``{"summary", "csv", "rrd", "compare"}``; the files are
+        committed by themselves when the run ends. ``None`` without a recording."""
+        written = self._raw.finish()
+        if written is None:
+            return None
+        summary, csv_path, rrd_path, compare_path = written
+        return {"summary": json.loads(summary), "csv": csv_path, "rrd": rrd_path, "compare": compare_path}
 
     def step(self, action: Action = None, n: int = 1) -> Observation:
         """Applies ``action`` (``None``: the built-in controller) over ``n`` physics steps;

@@ -20,7 +20,7 @@ use crate::trajectory::Trajectory;
 mod batch;
 mod outputs;
 pub use batch::{BatchRun, batch_key, batches, run_batch, score_batch};
-use outputs::{SceneRun, Stop};
+pub(crate) use outputs::{SceneRun, Stop};
 
 /// A user's control law for the runs of a study: its name (part of each run's inputs, so that a
 /// sweep keeps only results of the same law) and how to make it for a scene and its robot.

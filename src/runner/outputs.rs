@@ -123,7 +123,7 @@ struct Recorded {
 }
 
 /// Why a run stopped before its end.
-pub(super) enum Stop {
+pub(crate) enum Stop {
     /// The `.rrd` file could not be written (the message names it and the OS error).
     RecordingFailed(String),
     Failed(anyhow::Error),
@@ -135,11 +135,13 @@ impl From<anyhow::Error> for Stop {
     }
 }
 
-/// One run's outputs while it goes: its files held and written, its figures of merit.
-pub(super) struct SceneRun<'a> {
-    scene: &'a Scene,
-    model: &'a RobotModel,
-    options: &'a RunOptions,
+/// One run's outputs while it goes: its files held and written, its figures of merit. It keeps
+/// its own copies of the scene, robot and options (once per run), so that a stepped
+/// [`crate::stepping::Sim`] can hold it.
+pub(crate) struct SceneRun {
+    scene: Scene,
+    model: RobotModel,
+    options: RunOptions,
     paths: OutputPaths,
     _name_held: RunLock,
     recorders: Recorders,
@@ -147,13 +149,13 @@ pub(super) struct SceneRun<'a> {
     comparison: Option<SlipComparison>,
 }
 
-impl<'a> SceneRun<'a> {
+impl SceneRun {
     /// Takes the run's name in `options.out_dir` and opens its outputs.
-    pub(super) fn open(
-        scene: &'a Scene,
-        model: &'a RobotModel,
+    pub(crate) fn open(
+        scene: &Scene,
+        model: &RobotModel,
         ground: &Ground,
-        options: &'a RunOptions,
+        options: &RunOptions,
     ) -> anyhow::Result<Self> {
         std::fs::create_dir_all(&options.out_dir).with_context(|| {
             format!(
@@ -171,9 +173,9 @@ impl<'a> SceneRun<'a> {
         // complete, and a run that fails leaves them as they were.
         let recorders = Recorders::open(scene, model, ground, options, &paths)?;
         Ok(SceneRun {
-            scene,
-            model,
-            options,
+            scene: scene.clone(),
+            model: model.clone(),
+            options: options.clone(),
             paths,
             _name_held: name_held,
             recorders,
@@ -186,7 +188,7 @@ impl<'a> SceneRun<'a> {
     }
 
     /// Takes one sample into the figures and the files.
-    pub(super) fn add(&mut self, sample: &Sample) -> Result<(), Stop> {
+    pub(crate) fn add(&mut self, sample: &Sample) -> Result<(), Stop> {
         self.metrics.add(sample);
         if let Some(c) = self.comparison.as_mut() {
             c.add(sample);
@@ -196,7 +198,7 @@ impl<'a> SceneRun<'a> {
 
     /// Finishes the files and commits them with the summary of a run that ended as `result`
     /// after `steps` physics steps.
-    pub(super) fn finish(
+    pub(crate) fn finish(
         self,
         result: Result<Status, Stop>,
         steps: usize,
@@ -215,13 +217,13 @@ impl<'a> SceneRun<'a> {
             }
             (_, status) => status,
         };
-        let summary = Summary::new(self.scene, self.model, status, steps, self.metrics);
+        let summary = Summary::new(&self.scene, &self.model, status, steps, self.metrics);
         commit_outputs(
             summary,
             recorded,
             self.comparison,
             &self.paths,
-            self.options,
+            &self.options,
         )
     }
 }
