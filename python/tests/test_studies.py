@@ -86,3 +86,28 @@ def test_a_sweep_runs_the_files_of_the_command_line(root, tmp_path):
     # Run again: both are kept, with the same table.
     again = sweep()
     assert np.array_equal(again.table["rmse_position"], result.table["rmse_position"])
+
+
+def test_a_tune_gives_the_command_lines_result(root, twmr_bin, tmp_path):
+    scene = root / "scenes" / "circle_on_path.toml"
+    file = tmp_path / "one.toml"
+    file.write_text(
+        'name = "one"\n[set]\nduration = 6.0\ninitial.x = 11.0\n'
+        "[parameters]\ncontroller.k2 = { min = 0.1, max = 10.0, log = true }\n"
+        '[[objective]]\nmetric = "rmse_position"\n'
+        '[optimizer]\nmethod = "cmaes"\nevaluations = 17\nseed = 1\n'
+        f'[[case]]\nscene = "{scene}"\n'
+    )
+    result = twmr.tune(file, out=tmp_path / "py", jobs=2)
+    subprocess.run(
+        [str(twmr_bin), "tune", str(file), "--out", str(tmp_path / "cli"), "--jobs", "1"],
+        check=True,
+        capture_output=True,
+    )
+    assert not result.interrupted
+    assert len(result.evaluations["evaluation"]) == 17
+    assert 0.1 <= result.best["controller.k2"] <= 10.0
+    assert result.best_score < result.evaluations["score"][0]  # better than the default gain
+    for name in ("best.toml", "evaluations.csv"):
+        py = (tmp_path / "py" / "one.tune" / name).read_bytes()
+        assert py == (tmp_path / "cli" / "one.tune" / name).read_bytes(), name
