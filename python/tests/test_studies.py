@@ -111,3 +111,22 @@ def test_a_tune_gives_the_command_lines_result(root, twmr_bin, tmp_path):
     for name in ("best.toml", "evaluations.csv"):
         py = (tmp_path / "py" / "one.tune" / name).read_bytes()
         assert py == (tmp_path / "cli" / "one.tune" / name).read_bytes(), name
+
+
+def test_ctrl_c_stops_a_run_as_the_command_line_does(root, tmp_path):
+    script = f"""
+import os, signal, threading, twmr
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    twmr.run({str(root / "scenes" / "circle.toml")!r}, set={{"duration": 600.0}}, out={str(tmp_path)!r})
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("KeyboardInterrupt")
+"""
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "KeyboardInterrupt", out
+    summary = json.loads((tmp_path / "circle.summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert 500 < summary["steps"] < 600_000  # stopped within the run

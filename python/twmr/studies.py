@@ -82,8 +82,8 @@ def run(
     ``rrd=True``, ``.compare.json`` with ``compare=True``); ``None`` reads them from a
     temporary folder removed afterwards. ``law``: a Python law in place of the built-in
     controller (``law(observation, dt) -> twmr.Velocity(...)`` or another action), run by the
-    same loop with the same outputs. Ctrl-C stops the run (its files are not written) and
-    raises ``KeyboardInterrupt``.
+    same loop with the same outputs. Ctrl-C stops the run as it stops ``twmr run`` (its files
+    written, its status ``interrupted``) and raises ``KeyboardInterrupt``.
     """
     overrides = override_list(set)
     if compare:
