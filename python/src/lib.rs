@@ -3,6 +3,7 @@
 //! the command line run the same code on the same files; errors become `twmr.TwmrError`
 //! with the message the command line prints.
 
+mod convert;
 mod observation;
 mod stepping;
 mod studies;

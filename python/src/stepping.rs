@@ -10,24 +10,10 @@ use pyo3::prelude::*;
 use twmr_sim::stepping::{Observation, Sim, SimBatch};
 use twmr_sim::{Action, Sample};
 
+use crate::convert::action;
+
 use crate::observation::{fill, width};
 use crate::{error, load_scene};
-
-/// The action of kind `kind` with values `(a, b)`: 0 built in, 1 (v, ω), 2 torques
-/// (right, left), 3 torques through the limiter.
-pub fn action(kind: u8, a: f64, b: f64) -> PyResult<Action> {
-    Ok(match kind {
-        0 => Action::Builtin,
-        1 => Action::Velocity { v: a, omega: b },
-        2 => Action::Torque([a, b]),
-        3 => Action::LimitedTorque([a, b]),
-        _ => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "action kind {kind}: expected 0 (builtin), 1 (velocity), 2 (torque) or 3 (limited torque)"
-            )));
-        }
-    })
-}
 
 /// One observation's row as a list of floats (cheaper than an array for one row: a law in
 /// Python reads its fields as Python floats).
@@ -137,12 +123,12 @@ impl RawSim {
 
     /// Ends the recording (a run still going as interrupted): `(summary, csv, rrd,
     /// compare)` of what was written, or `None` without a recording.
-    fn finish(&self, py: Python<'_>) -> PyResult<Option<crate::studies::Written>> {
+    fn finish(&self, py: Python<'_>) -> PyResult<Option<crate::convert::Written>> {
         let mut guard = self.lock();
         let sim: &mut Sim = &mut guard;
         match py.detach(|| sim.finish()) {
             None => Ok(None),
-            Some(report) => Ok(Some(crate::studies::written(report.map_err(error)?))),
+            Some(report) => Ok(Some(crate::convert::written(report.map_err(error)?))),
         }
     }
 }

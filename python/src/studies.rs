@@ -15,8 +15,8 @@ use twmr_sim::runner::{RunOptions, load_robot, run_scene_with};
 use twmr_sim::tune::{Tune, TuneSpec};
 use twmr_sim::{Action, ControlInput, Controller};
 
+use crate::convert::{Written, action, written};
 use crate::observation::{fill, width};
-use crate::stepping::action;
 use crate::{error, load_scene};
 
 /// Runs `work` on a worker thread, the GIL released; Ctrl-C (a pending `KeyboardInterrupt`)
@@ -113,16 +113,6 @@ pub fn run(
         return Err(e);
     }
     Ok(written(report.map_err(error)?))
-}
-
-/// What a run wrote: its summary (JSON) and the paths of its CSV, recording and comparison.
-pub type Written = (String, Option<PathBuf>, Option<PathBuf>, Option<PathBuf>);
-
-/// [`Written`] of a run's report.
-pub fn written(report: twmr_sim::RunReport) -> Written {
-    let summary = serde_json::to_string(&report.summary).unwrap_or_default();
-    let compare = report.comparison.map(|(_, path)| path);
-    (summary, report.csv_path, report.rrd_path, compare)
 }
 
 /// A sweep as `twmr sweep` runs it. Returns the sweep's folder, and the counts of runs done,
