@@ -35,6 +35,23 @@ fn tune(path: &Path, out: &Path, jobs: usize) -> (Tune, Vec<Evaluation>, Option<
     (tune, report.evaluations, results.best)
 }
 
+/// `twmr tune PATH --out OUT ARGS...`, which must succeed.
+fn tune_cli(path: &Path, out: &Path, args: &[&str]) {
+    let mut all = vec![
+        "tune",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    let run = twmr(&all);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
 const ONE_GAIN: &str = r#"
 [parameters]
 controller.k2 = { min = 0.1, max = 10.0, log = true }
@@ -167,19 +184,7 @@ fn the_same_seed_gives_the_same_tune_with_one_job_or_two() {
     let mut outputs = Vec::new();
     for jobs in ["1", "2"] {
         let out = dir.join(format!("jobs{jobs}"));
-        let run = twmr(&[
-            "tune",
-            path.to_str().unwrap(),
-            "--jobs",
-            jobs,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        tune_cli(&path, &out, &["--jobs", jobs]);
         let folder = out.join("two.tune");
         let read = |f: &str| std::fs::read_to_string(folder.join(f)).unwrap();
         outputs.push((
@@ -534,21 +539,7 @@ fn a_batched_tune_repeats_exactly_at_any_jobs() {
     let mut logs = Vec::new();
     for (jobs, batch) in [("1", "4"), ("2", "4"), ("2", "1")] {
         let out = dir.join(format!("jobs{jobs}-batch{batch}"));
-        let run = twmr(&[
-            "tune",
-            path.to_str().unwrap(),
-            "--jobs",
-            jobs,
-            "--batch",
-            batch,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        tune_cli(&path, &out, &["--jobs", jobs, "--batch", batch]);
         logs.push(std::fs::read_to_string(out.join("two.tune/evaluations.csv")).unwrap());
     }
     assert_eq!(logs[0].lines().count(), 18, "header + 17 evaluations");

@@ -32,7 +32,7 @@ pub(crate) fn load_scene(path: &Path, overrides: &[String]) -> PyResult<twmr_sim
 /// The observation's fields: `(name, values, unit, meaning)`, in row order.
 #[pyfunction]
 fn observation_fields() -> Vec<(&'static str, usize, &'static str, &'static str)> {
-    observation::FIELDS.to_vec()
+    observation::fields()
 }
 
 /// The files the package carries (path relative to a data folder, text): the environment's

@@ -1,126 +1,62 @@
-//! The observation as a flat row of f64: one layout, named here once, which the Python side
-//! turns into a numpy structured dtype (`twmr.OBSERVATION_DTYPE`). Per-wheel fields take two
-//! consecutive values, `[right, left]`.
+//! The observation as a flat row of f64: one layout, each field named here once with how its
+//! value is read, which the Python side turns into its `Observation` and a numpy structured
+//! dtype (`twmr.OBSERVATION_DTYPE`). Per-wheel fields take two consecutive values,
+//! `[right, left]`.
 
 use twmr_sim::Sample;
-use twmr_sim::measurement::Measurement;
+use twmr_sim::measurement::{Measurement, WheelMeasurement};
 use twmr_sim::trajectory::Reference;
 
-/// One field of the row: name, number of values (1, or 2 per wheel), unit, meaning.
-pub type Field = (&'static str, usize, &'static str, &'static str);
+/// What a row is read from: the measurement and reference of an instant, and the sample of
+/// the step before it (none before the first step, nor at a control update of a law).
+pub struct Instant<'a> {
+    pub measurement: &'a Measurement,
+    pub reference: &'a Reference,
+    pub last: Option<&'a Sample>,
+}
 
-/// The fields of an observation, in row order. Frames are REP-103 (world x east, y north,
-/// z up; robot x forward, y left); the pose is that of Q, the axle midpoint.
-pub const FIELDS: &[Field] = &[
-    ("t", 1, "s", "simulated time"),
-    ("x", 1, "m", "Q, world x"),
-    ("y", 1, "m", "Q, world y"),
-    ("z", 1, "m", "Q, world z"),
-    ("theta", 1, "rad", "heading, wrapped to (-pi, pi]"),
-    ("tilt", 1, "rad", "tilt of the chassis from upright"),
-    ("v", 1, "m/s", "forward speed of Q"),
-    ("lateral", 1, "m/s", "sideways speed of Q (+y of the robot)"),
-    ("omega", 1, "rad/s", "yaw rate"),
-    ("x_ref", 1, "m", "reference x"),
-    ("y_ref", 1, "m", "reference y"),
-    (
-        "theta_ref",
-        1,
-        "rad",
-        "reference heading (continuous, not wrapped)",
-    ),
-    ("v_ref", 1, "m/s", "reference forward speed"),
-    ("omega_ref", 1, "rad/s", "reference yaw rate"),
-    ("v_dot_ref", 1, "m/s^2", "reference forward acceleration"),
-    ("omega_dot_ref", 1, "rad/s^2", "reference yaw acceleration"),
-    (
-        "e_x",
-        1,
-        "m",
-        "position error along the robot's heading (eq. 21)",
-    ),
-    (
-        "e_y",
-        1,
-        "m",
-        "position error across the heading, +left (eq. 21)",
-    ),
-    (
-        "e_theta",
-        1,
-        "rad",
-        "heading error theta_ref - theta, wrapped",
-    ),
-    (
-        "spin_rate",
-        2,
-        "rad/s",
-        "wheel spin relative to the chassis, + rolling forward",
-    ),
-    (
-        "ground_speed",
-        2,
-        "m/s",
-        "wheel centre's speed along the heading",
-    ),
-    ("normal_force", 2, "N", "contact normal force"),
-    (
-        "friction_long",
-        2,
-        "N",
-        "friction along the heading, + pushing forward",
-    ),
-    (
-        "friction_lat",
-        2,
-        "N",
-        "friction along the axle (+y of the robot)",
-    ),
-    (
-        "slip_long",
-        2,
-        "m/s",
-        "longitudinal slip velocity R*spin - u",
-    ),
-    ("slip_lat", 2, "m/s", "lateral slip velocity"),
-    ("slip_ratio", 2, "1", "slip ratio kappa"),
-    ("in_contact", 2, "1", "1 where the wheel touches the ground"),
-    ("surface_mu", 2, "1", "mu_s of the surface under the wheel"),
-    (
-        "caster_normal_force",
-        1,
-        "N",
-        "caster's contact normal force",
-    ),
-    (
-        "caster_friction_long",
-        1,
-        "N",
-        "caster's friction along the heading",
-    ),
-    (
-        "caster_friction_lat",
-        1,
-        "N",
-        "caster's friction across the heading",
-    ),
-    (
-        "torque",
-        2,
-        "N*m",
-        "torque the motors applied over the last step (0 before the first)",
-    ),
-    (
-        "slipping",
-        2,
-        "1",
-        "1 where the wheel slipped at the last step (slip criterion)",
-    ),
-];
+/// How a field's value is read.
+enum Value {
+    One(fn(&Instant) -> f64),
+    PerWheel(fn(&WheelMeasurement) -> f64),
+    /// Per wheel from the last step's sample; 0 without one.
+    LastStep(fn(&Sample) -> [f64; 2]),
+}
 
-/// Values in a row.
-pub fn width() -> usize {
-    FIELDS.iter().map(|f| f.1).sum()
+/// One field of the row.
+struct Field {
+    name: &'static str,
+    unit: &'static str,
+    meaning: &'static str,
+    value: Value,
+}
+
+const fn one(
+    name: &'static str,
+    unit: &'static str,
+    meaning: &'static str,
+    f: fn(&Instant) -> f64,
+) -> Field {
+    Field {
+        name,
+        unit,
+        meaning,
+        value: Value::One(f),
+    }
+}
+
+const fn wheel(
+    name: &'static str,
+    unit: &'static str,
+    meaning: &'static str,
+    f: fn(&WheelMeasurement) -> f64,
+) -> Field {
+    Field {
+        name,
+        unit,
+        meaning,
+        value: Value::PerWheel(f),
+    }
 }
 
 /// An angle wrapped to (−π, π].
@@ -133,62 +69,192 @@ fn wrap(a: f64) -> f64 {
     }
 }
 
-/// Writes the row of `(m, r)` into `row` (of [`width`] values), in [`FIELDS`] order, with the
-/// torques and slip flags of the `last` step's sample (zeros without one).
-pub fn fill(row: &mut [f64], m: &Measurement, r: &Reference, last: Option<&Sample>) {
-    // Eq. (21): the position error in the robot frame.
+/// Eq. (21): the reference's position relative to Q, in the robot frame (along, across).
+fn robot_frame_error(i: &Instant) -> (f64, f64) {
+    let (m, r) = (i.measurement, i.reference);
     let (s, c) = m.theta.sin_cos();
     let (dx, dy) = (r.x - m.x, r.y - m.y);
-    let w = &m.wheels;
-    let per_wheel = |f: fn(&twmr_sim::measurement::WheelMeasurement) -> f64| [f(&w[0]), f(&w[1])];
-    let scalars = [
-        m.t,
-        m.x,
-        m.y,
-        m.z,
-        wrap(m.theta),
-        m.tilt,
-        m.v,
-        m.lateral,
-        m.omega,
-        r.x,
-        r.y,
-        r.theta,
-        r.v,
-        r.omega,
-        r.v_dot,
-        r.omega_dot,
-        c * dx + s * dy,
-        -s * dx + c * dy,
-        wrap(r.theta - m.theta),
-    ];
-    let wheels = [
-        per_wheel(|w| w.spin_rate),
-        per_wheel(|w| w.ground_speed),
-        per_wheel(|w| w.normal_force),
-        per_wheel(|w| w.friction_long),
-        per_wheel(|w| w.friction_lat),
-        per_wheel(|w| w.slip_long),
-        per_wheel(|w| w.slip_lat),
-        per_wheel(|w| w.slip_ratio),
-        per_wheel(|w| f64::from(u8::from(w.in_contact))),
-        per_wheel(|w| w.surface_mu),
-    ];
-    let caster = [
-        m.caster_normal_force,
-        m.caster_friction_long,
-        m.caster_friction_lat,
-    ];
-    let (torque, slipping) =
-        last.map_or(([0.0; 2], [false; 2]), |s| (s.applied_torque, s.slipping));
-    let values = scalars
-        .iter()
-        .copied()
-        .chain(wheels.iter().flatten().copied())
-        .chain(caster)
-        .chain(torque)
-        .chain(slipping.map(|s| f64::from(u8::from(s))));
-    for (slot, value) in row.iter_mut().zip(values) {
-        *slot = value;
+    (c * dx + s * dy, -s * dx + c * dy)
+}
+
+/// The fields of an observation, in row order. Frames are REP-103 (world x east, y north,
+/// z up; robot x forward, y left); the pose is that of Q, the axle midpoint.
+const FIELDS: &[Field] = &[
+    one("t", "s", "simulated time", |i| i.measurement.t),
+    one("x", "m", "Q, world x", |i| i.measurement.x),
+    one("y", "m", "Q, world y", |i| i.measurement.y),
+    one("z", "m", "Q, world z", |i| i.measurement.z),
+    one("theta", "rad", "heading, wrapped to (-pi, pi]", |i| {
+        wrap(i.measurement.theta)
+    }),
+    one("tilt", "rad", "tilt of the chassis from upright", |i| {
+        i.measurement.tilt
+    }),
+    one("v", "m/s", "forward speed of Q", |i| i.measurement.v),
+    one(
+        "lateral",
+        "m/s",
+        "sideways speed of Q (+y of the robot)",
+        |i| i.measurement.lateral,
+    ),
+    one("omega", "rad/s", "yaw rate", |i| i.measurement.omega),
+    one("x_ref", "m", "reference x", |i| i.reference.x),
+    one("y_ref", "m", "reference y", |i| i.reference.y),
+    one(
+        "theta_ref",
+        "rad",
+        "reference heading (continuous, not wrapped)",
+        |i| i.reference.theta,
+    ),
+    one("v_ref", "m/s", "reference forward speed", |i| i.reference.v),
+    one("omega_ref", "rad/s", "reference yaw rate", |i| {
+        i.reference.omega
+    }),
+    one(
+        "v_dot_ref",
+        "m/s^2",
+        "reference forward acceleration",
+        |i| i.reference.v_dot,
+    ),
+    one(
+        "omega_dot_ref",
+        "rad/s^2",
+        "reference yaw acceleration",
+        |i| i.reference.omega_dot,
+    ),
+    one(
+        "e_x",
+        "m",
+        "position error along the robot's heading (eq. 21)",
+        |i| robot_frame_error(i).0,
+    ),
+    one(
+        "e_y",
+        "m",
+        "position error across the heading, +left (eq. 21)",
+        |i| robot_frame_error(i).1,
+    ),
+    one(
+        "e_theta",
+        "rad",
+        "heading error theta_ref - theta, wrapped",
+        |i| wrap(i.reference.theta - i.measurement.theta),
+    ),
+    wheel(
+        "spin_rate",
+        "rad/s",
+        "wheel spin relative to the chassis, + rolling forward",
+        |w| w.spin_rate,
+    ),
+    wheel(
+        "ground_speed",
+        "m/s",
+        "wheel centre's speed along the heading",
+        |w| w.ground_speed,
+    ),
+    wheel("normal_force", "N", "contact normal force", |w| {
+        w.normal_force
+    }),
+    wheel(
+        "friction_long",
+        "N",
+        "friction along the heading, + pushing forward",
+        |w| w.friction_long,
+    ),
+    wheel(
+        "friction_lat",
+        "N",
+        "friction along the axle (+y of the robot)",
+        |w| w.friction_lat,
+    ),
+    wheel(
+        "slip_long",
+        "m/s",
+        "longitudinal slip velocity R*spin - u",
+        |w| w.slip_long,
+    ),
+    wheel("slip_lat", "m/s", "lateral slip velocity", |w| w.slip_lat),
+    wheel("slip_ratio", "1", "slip ratio kappa", |w| w.slip_ratio),
+    wheel(
+        "in_contact",
+        "1",
+        "1 where the wheel touches the ground",
+        |w| f64::from(u8::from(w.in_contact)),
+    ),
+    wheel(
+        "surface_mu",
+        "1",
+        "mu_s of the surface under the wheel",
+        |w| w.surface_mu,
+    ),
+    one(
+        "caster_normal_force",
+        "N",
+        "caster's contact normal force",
+        |i| i.measurement.caster_normal_force,
+    ),
+    one(
+        "caster_friction_long",
+        "N",
+        "caster's friction along the heading",
+        |i| i.measurement.caster_friction_long,
+    ),
+    one(
+        "caster_friction_lat",
+        "N",
+        "caster's friction across the heading",
+        |i| i.measurement.caster_friction_lat,
+    ),
+    Field {
+        name: "torque",
+        unit: "N*m",
+        meaning: "torque the motors applied over the last step (0 before the first)",
+        value: Value::LastStep(|s| s.applied_torque),
+    },
+    Field {
+        name: "slipping",
+        unit: "1",
+        meaning: "1 where the wheel slipped at the last step (slip criterion)",
+        value: Value::LastStep(|s| s.slipping.map(|b| f64::from(u8::from(b)))),
+    },
+];
+
+impl Field {
+    fn values(&self) -> usize {
+        match self.value {
+            Value::One(_) => 1,
+            Value::PerWheel(_) | Value::LastStep(_) => 2,
+        }
+    }
+}
+
+/// The fields, for Python: `(name, values, unit, meaning)` in row order.
+pub fn fields() -> Vec<(&'static str, usize, &'static str, &'static str)> {
+    (FIELDS.iter())
+        .map(|f| (f.name, f.values(), f.unit, f.meaning))
+        .collect()
+}
+
+/// Values in a row.
+pub fn width() -> usize {
+    FIELDS.iter().map(Field::values).sum()
+}
+
+/// Writes the row of `instant` into `row` (of [`width`] values), in [`FIELDS`] order.
+pub fn fill(row: &mut [f64], instant: &Instant) {
+    let mut at = 0;
+    for f in FIELDS {
+        match f.value {
+            Value::One(get) => row[at] = get(instant),
+            Value::PerWheel(get) => {
+                row[at] = get(&instant.measurement.wheels[0]);
+                row[at + 1] = get(&instant.measurement.wheels[1]);
+            }
+            Value::LastStep(get) => {
+                let v = instant.last.map_or([0.0; 2], get);
+                row[at..at + 2].copy_from_slice(&v);
+            }
+        }
+        at += f.values();
     }
 }

@@ -12,14 +12,21 @@ use twmr_sim::{Action, Sample};
 
 use crate::convert::action;
 
-use crate::observation::{fill, width};
+use crate::observation::{Instant, fill, width};
 use crate::{error, load_scene};
 
 /// One observation's row as a list of floats (cheaper than an array for one row: a law in
 /// Python reads its fields as Python floats).
 fn row(o: &Observation, last: Option<&Sample>) -> Vec<f64> {
     let mut values = vec![0.0; width()];
-    fill(&mut values, &o.measurement, &o.reference, last);
+    fill(
+        &mut values,
+        &Instant {
+            measurement: &o.measurement,
+            reference: &o.reference,
+            last,
+        },
+    );
     values
 }
 
@@ -27,7 +34,14 @@ fn rows<'py>(py: Python<'py>, batch: &SimBatch) -> Bound<'py, PyArray2<f64>> {
     let (n, observations) = (width(), batch.observations());
     let mut values = vec![0.0; n * observations.len()];
     for (k, (chunk, o)) in values.chunks_mut(n).zip(observations).enumerate() {
-        fill(chunk, &o.measurement, &o.reference, batch.last_sample(k));
+        fill(
+            chunk,
+            &Instant {
+                measurement: &o.measurement,
+                reference: &o.reference,
+                last: batch.last_sample(k),
+            },
+        );
     }
     numpy::ndarray::Array2::from_shape_vec((observations.len(), n), values)
         .map(|a| PyArray2::from_owned_array(py, a))

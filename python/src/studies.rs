@@ -16,7 +16,7 @@ use twmr_sim::tune::{Tune, TuneSpec};
 use twmr_sim::{Action, ControlInput, Controller};
 
 use crate::convert::{Written, action, written};
-use crate::observation::{fill, width};
+use crate::observation::{Instant, fill, width};
 use crate::{error, load_scene};
 
 /// Runs `work` on a worker thread, the GIL released; Ctrl-C (a pending `KeyboardInterrupt`)
@@ -61,7 +61,14 @@ impl Controller for PythonLaw {
     fn update(&mut self, input: &ControlInput) -> Action {
         Python::attach(|py| {
             let mut row = vec![0.0; width()];
-            fill(&mut row, input.measurement, input.reference, None);
+            fill(
+                &mut row,
+                &Instant {
+                    measurement: input.measurement,
+                    reference: input.reference,
+                    last: None,
+                },
+            );
             let answer = self
                 .update
                 .call1(py, (row, input.dt))
