@@ -91,8 +91,12 @@ pub struct Measurement {
     pub z: f64,
     /// Heading θ (rad), wrapped to (−π, π].
     pub theta: f64,
-    /// Angle between the chassis z axis and world up (rad).
+    /// Angle between the chassis z axis and the ground's normal under Q (rad).
     pub tilt: f64,
+    /// The ground's grade along the heading under Q (rad, positive uphill): the angle between
+    /// the heading projected on the ground's tangent plane and the horizontal (normal to
+    /// gravity); a uniform slope's is in gravity.
+    pub grade: f64,
     /// Forward velocity of Q along the heading, u (m/s).
     pub v: f64,
     /// Lateral velocity of Q, w (m/s).

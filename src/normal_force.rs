@@ -74,7 +74,7 @@ impl NormalForces {
             s => s,
         };
         let along = || {
-            let world = self.ground.terrain().gravity_at(m.x, m.y).0;
+            let world = self.ground.terrain().gravity_at(m.x, m.y, m.theta).0;
             in_body_frame(world, m.theta)
         };
         let wheels = |l: [f64; 3]| [l[0], l[1]];

@@ -123,6 +123,7 @@ impl Scene {
                 .unwrap_or_else(|| "scene".into());
         }
         scene.resolve_robot_paths(true, true);
+        scene.read_ground_files(true).map_err(on_its_line)?;
         scene.validate(path).map_err(on_its_line)?;
         Ok(scene)
     }
@@ -154,6 +155,16 @@ impl Scene {
                 .clone_from(&self.robot.package_dirs);
         }
         scene.resolve_robot_paths(urdf, package_dirs);
+        let map_file = overrides.touches("ground.height_map.file");
+        if let (Some(map), Some(before), false) = (
+            scene.ground.height_map.as_mut(),
+            self.ground.height_map.as_ref(),
+            map_file,
+        ) {
+            map.file.clone_from(&before.file);
+            map.grid.clone_from(&before.grid);
+        }
+        scene.read_ground_files(map_file)?;
         scene.validate(file)?;
         Ok(scene)
     }
@@ -202,6 +213,24 @@ impl Scene {
                 SceneError::at(path, key, message)
             }
         })
+    }
+
+    /// Reads the height map's samples (its path, if `relative` and relative as written, taken
+    /// from the scene file's folder) unless they are read already.
+    fn read_ground_files(&mut self, relative: bool) -> Result<(), SceneError> {
+        let base = self.file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let Some(map) = self.ground.height_map.as_mut() else {
+            return Ok(());
+        };
+        if relative && map.file.is_relative() {
+            map.file = base.join(&map.file);
+        }
+        if map.grid.is_none() {
+            let grid = crate::ground::HeightGrid::read(&map.file)
+                .map_err(|e| SceneError::at(&self.file, "ground.height_map.file", e))?;
+            map.grid = Some(std::sync::Arc::new(grid));
+        }
+        Ok(())
     }
 
     /// Makes the robot's relative paths (as written) relative to the scene file's folder.

@@ -45,7 +45,10 @@ impl<'a> RunSetup<'a> {
         (tyre, lateral_stiffness_per_load): (Option<TyreLaw>, f64),
         slip: SlipCriterion,
     ) -> Self {
-        let into_ground = ground.terrain().gravity_at(initial.x, initial.y).1;
+        let into_ground = ground
+            .terrain()
+            .gravity_at(initial.x, initial.y, initial.theta)
+            .1;
         let lateral_stiffness_per_load = if tyre.is_some() {
             0.0
         } else {

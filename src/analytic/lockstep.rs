@@ -99,7 +99,11 @@ impl AnalyticModels {
     pub fn new(setup: &RunSetup, params: &AnalyticParams, paper_normal_force: f64) -> Self {
         let (robot, initial, loads) = (setup.model, &setup.initial, setup.loads);
         let planar = Params {
-            plane_gravity: setup.ground.terrain().gravity_at(initial.x, initial.y).0,
+            plane_gravity: setup
+                .ground
+                .terrain()
+                .gravity_at(initial.x, initial.y, initial.theta)
+                .0,
             ..Params::new(robot)
         };
         let spin = super::rolling::rolling_spin(&planar, initial.v, initial.omega);
@@ -160,7 +164,11 @@ impl AnalyticModels {
         let torque = motor(&twin);
         let applied = motor(&measured);
         // Gravity along the ground under each robot (parry3d's normal there).
-        let along = self.ground.terrain().gravity_at(twin.x, twin.y).0;
+        let along = self
+            .ground
+            .terrain()
+            .gravity_at(twin.x, twin.y, twin.theta)
+            .0;
         let (a_x, a_y) = self.twin_accel;
         let loads = (self.loads).at_on_slope(a_x, a_y, in_body_frame(along, twin.theta));
         let twin_normal = [loads[0], loads[1]];
@@ -168,8 +176,12 @@ impl AnalyticModels {
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);
-        self.model
-            .set_plane_gravity(self.ground.terrain().gravity_at(measured.x, measured.y).0);
+        self.model.set_plane_gravity(
+            self.ground
+                .terrain()
+                .gravity_at(measured.x, measured.y, measured.theta)
+                .0,
+        );
 
         let normal = self.predictor_normals.resolve(m);
         let friction = self.friction(&measured);

@@ -32,7 +32,10 @@ pub fn initial_slip(setup: &RunSetup) -> InitialSlip {
         return InitialSlip::default();
     };
     let initial = &setup.initial;
-    let (pull, _) = setup.ground.terrain().gravity_at(initial.x, initial.y);
+    let (pull, _) = setup
+        .ground
+        .terrain()
+        .gravity_at(initial.x, initial.y, initial.theta);
     let params = Params {
         plane_gravity: pull,
         ..Params::new(setup.model)

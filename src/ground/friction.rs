@@ -178,8 +178,7 @@ mod tests {
                     mu_kinetic: None,
                 },
             ],
-            gradient: None,
-            slope: None,
+            ..GroundSpec::default()
         });
         let cells = map.cells(10.0);
         let area: f64 = cells

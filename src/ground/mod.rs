@@ -6,15 +6,20 @@
 //! - [`Terrain`]: the ground's shape, extent and slope, the height and normal under a point, and
 //!   the gravity over it.
 //!
-//! Terrain shapes other than the plane (ramps, height fields) and a tyre law belong here.
+//! - the relief over the plane ([`Relief`]: ramps, humps, steps, a height map), which the
+//!   terrain samples onto a parry3d height field.
 
 mod friction;
+mod height_map;
+mod relief;
 mod spec;
 mod terrain;
 
 pub use friction::{Cell, Friction, FrictionMap};
+pub use height_map::HeightGrid;
+pub use relief::{HeightMapSpec, HumpSpec, RampSpec, Relief, StepSpec};
 pub use spec::{GradientSpec, GroundSpec, PatchSpec, SlopeSpec};
-pub use terrain::{GroundPoint, Terrain, slope_gravity};
+pub use terrain::{GroundPoint, GroundShape, Terrain, slope_gravity, tangent_frame};
 
 /// The ground of one run: its friction and its shape, built once from the scene's
 /// `[ground]` and gravity.

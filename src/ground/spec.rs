@@ -3,7 +3,14 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::relief::{HeightMapSpec, HumpSpec, RampSpec, Relief, StepSpec};
 use crate::param::{self, ParamError};
+
+/// The terrain grid's default spacing (m): fine enough for a 5 cm wheel over a 1 m hump.
+pub const DEFAULT_CELL_SIZE: f64 = 0.05;
+
+/// The most nodes of the terrain grid (4 M: 16 MB of heights).
+pub const MOST_TERRAIN_NODES: f64 = 4.2e6;
 
 /// The ground: a plane of friction μ with rectangular patches of their own μ (`[ground]`).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -22,6 +29,22 @@ pub struct GroundSpec {
     pub gradient: Option<GradientSpec>,
     /// A uniform incline: the whole ground tilted by an angle.
     pub slope: Option<SlopeSpec>,
+    /// Ramp sections over the plane.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ramps: Vec<RampSpec>,
+    /// Humps and dips.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub humps: Vec<HumpSpec>,
+    /// Steps and kerbs.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub steps: Vec<StepSpec>,
+    /// A height map from a PNG or CSV file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height_map: Option<HeightMapSpec>,
+    /// Spacing of the grid the relief is sampled on for the contacts (m); absent: 0.05 m, or
+    /// the height map's resolution if finer.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cell_size: Option<f64>,
 }
 
 /// A uniform incline (`[ground.slope]`): the ground plane tilted by `angle_deg`, rising
@@ -63,6 +86,11 @@ impl Default for GroundSpec {
             patches: Vec::new(),
             gradient: None,
             slope: None,
+            ramps: Vec::new(),
+            humps: Vec::new(),
+            steps: Vec::new(),
+            height_map: None,
+            cell_size: None,
         }
     }
 }
@@ -153,7 +181,55 @@ impl GroundSpec {
         if let Some(slope) = &self.slope {
             slope.validate().map_err(|e| e.within("slope"))?;
         }
+        for (i, r) in self.ramps.iter().enumerate() {
+            r.validate().map_err(|e| e.within(&format!("ramps[{i}]")))?;
+        }
+        for (i, h) in self.humps.iter().enumerate() {
+            h.validate().map_err(|e| e.within(&format!("humps[{i}]")))?;
+        }
+        for (i, s) in self.steps.iter().enumerate() {
+            s.validate().map_err(|e| e.within(&format!("steps[{i}]")))?;
+        }
+        if let Some(map) = &self.height_map {
+            map.validate().map_err(|e| e.within("height_map"))?;
+        }
+        if let Some(cell) = self.cell_size {
+            param::positive("cell_size", cell, "(m)")?;
+        }
+        let nodes = (2.0 * self.half_size / self.cell_size()).ceil() + 1.0;
+        if !self.relief().is_empty() && nodes * nodes > MOST_TERRAIN_NODES {
+            return Err(ParamError::new(
+                "cell_size",
+                format!(
+                    "is {} m over a ground of half_size {} m: {nodes} × {nodes} nodes, expected at \
+                     most {MOST_TERRAIN_NODES} (a larger cell_size or a smaller half_size)",
+                    param::shown(self.cell_size()),
+                    param::shown(self.half_size)
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// Everything over the plane.
+    pub fn relief(&self) -> Relief {
+        Relief {
+            ramps: self.ramps.clone(),
+            humps: self.humps.clone(),
+            steps: self.steps.clone(),
+            height_map: self.height_map.clone(),
+        }
+    }
+
+    /// Spacing of the terrain grid (m).
+    pub fn cell_size(&self) -> f64 {
+        self.cell_size.unwrap_or_else(|| {
+            let map = self
+                .height_map
+                .as_ref()
+                .map_or(f64::INFINITY, |m| m.resolution);
+            DEFAULT_CELL_SIZE.min(map)
+        })
     }
 }
 

@@ -49,6 +49,14 @@ pub enum BatchError {
     /// No runs.
     #[error("a batch needs at least one run")]
     Empty,
+    /// A run on a relief: the robots of a batch share one flat ground.
+    #[error(
+        "run {index} stands on a relief (ground ramps, humps, steps or a height map): batched robots share one flat ground; run it alone"
+    )]
+    Relief {
+        /// The run's index in the batch.
+        index: usize,
+    },
 }
 
 /// One robot to put into a batch.
@@ -227,6 +235,9 @@ impl WorldBatch {
 /// Checks that the runs of `entries` can share one Rapier world.
 fn check_compatible(entries: &[BatchEntry]) -> Result<(), BatchError> {
     let first = &entries[0];
+    if let Some(index) = (entries.iter()).position(|e| !e.setup.ground.terrain().is_plane()) {
+        return Err(BatchError::Relief { index });
+    }
     for (index, e) in entries.iter().enumerate().skip(1) {
         let (a, b) = (e.params, first.params);
         let differs: [(&'static str, String, String); 5] = [

@@ -64,7 +64,7 @@ pub(super) struct RobotColliders {
     pub(super) caster: Vec<ColliderHandle>,
 }
 
-/// The ground: one fixed cuboid with its top face at z = 0.
+/// The ground: one fixed cuboid with its top face at z = 0, or the relief's height field.
 ///
 /// NOTE: friction patches are not separate colliders: a ball rolling over the seam between two
 /// coplanar cuboids meets the neighbour's edge (measured: 600 N spikes on the caster and wheel
@@ -81,14 +81,16 @@ pub(super) fn insert_ground(
     ground: &Ground,
     batch_half_size: Option<f64>,
 ) -> ColliderHandle {
-    let (mut shape, centre_z) = ground.terrain().ground_shape();
+    let placed = ground.terrain().ground_shape();
+    let mut shape = placed.shape;
     if let Some(h) = batch_half_size {
         let depth = shape.as_cuboid().map_or(0.5, |c| c.half_extents.z);
         shape = SharedShape::cuboid(h as f32, h as f32, depth);
     }
     let friction = ground.friction();
     let collider = ColliderBuilder::new(shape)
-        .translation(Vec3::new(0.0, 0.0, centre_z as f32))
+        .translation(Vec3::new(0.0, 0.0, placed.centre_z as f32))
+        .rotation(Vec3::new(placed.rotation_x as f32, 0.0, 0.0))
         .friction(friction.base.mu_static as f32)
         .friction_combine_rule(CoefficientCombineRule::Multiply)
         .restitution(0.0);
@@ -109,14 +111,23 @@ pub(super) fn insert_bodies(
     model: &RobotModel,
     init: &InitialState,
     slip: &InitialSlip,
+    ground: &Ground,
+    origin: [f64; 2],
 ) -> Vec<RigidBodyHandle> {
     let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), init.theta);
-    let q_world = Vector3::new(init.x, init.y, model.q_height());
+    let (q_world, yaw, up) = match on_relief(model, init, ground, origin, yaw) {
+        Some(placed) => placed,
+        None => (
+            Vector3::new(init.x, init.y, model.q_height()),
+            yaw,
+            Vector3::z(),
+        ),
+    };
     let chassis_pose =
         Isometry3::from_parts(Translation3::from(q_world - yaw * model.q_in_chassis), yaw);
     let forward_world = yaw * model.forward_in_chassis.into_inner();
-    let omega_world = Vector3::new(0.0, 0.0, init.omega);
-    let lateral_world = Vector3::z().cross(&forward_world);
+    let omega_world = up * init.omega;
+    let lateral_world = up.cross(&forward_world);
     let point_velocity = |p: Vector3<f64>| {
         forward_world * init.v + lateral_world * slip.lateral + omega_world.cross(&(p - q_world))
     };
@@ -166,6 +177,43 @@ pub(super) fn insert_bodies(
         );
     }
     handles
+}
+
+/// The start on a relief: Q, the chassis' orientation (the yaw `yaw` turned so that its up
+/// is the normal of the plane through the ground under the two wheels' contacts and the
+/// caster's, each contact touching) and that normal; `None` on the plane. `origin` (m) is
+/// where the scene's origin lies in the world.
+fn on_relief(
+    model: &RobotModel,
+    init: &InitialState,
+    ground: &Ground,
+    origin: [f64; 2],
+    yaw: UnitQuaternion<f64>,
+) -> Option<(Vector3<f64>, UnitQuaternion<f64>, Vector3<f64>)> {
+    let terrain = ground.terrain();
+    if terrain.is_plane() {
+        return None;
+    }
+    let q_scene = Vector3::new(init.x - origin[0], init.y - origin[1], 0.0);
+    let ground_at = |p: Vector3<f64>| {
+        let at = q_scene + yaw * (p - model.q_in_chassis);
+        let h = terrain.under(at.x, at.y).map_or(0.0, |g| g.height);
+        Vector3::new(at.x, at.y, h)
+    };
+    let contact =
+        |i: usize| model.wheels[i].centre_in_chassis - Vector3::z() * model.wheels[i].radius;
+    let [right, left, caster] =
+        [contact(0), contact(1), model.caster.contact_in_chassis].map(ground_at);
+    let mut up = (left - right).cross(&(caster - right));
+    if up.z < 0.0 {
+        up = -up;
+    }
+    let up = up.try_normalize(1e-12).unwrap_or_else(Vector3::z);
+    let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap_or_default();
+    // Q stands q_height over the plane, along its normal.
+    let on_plane = right.z + (up.x * (right.x - q_scene.x) + up.y * (right.y - q_scene.y)) / up.z;
+    let q = Vector3::new(init.x, init.y, on_plane) + up * model.q_height();
+    Some((q, tilt * yaw, up))
 }
 
 /// Colliders: the wheels' contact shapes (friction factor 1, a swivel caster's wheel too), and

@@ -48,7 +48,9 @@ impl World {
         (force, touching)
     }
 
-    /// Where wheel `i` touches flat ground (top face at z = 0): below the wheel centre.
+    /// Where wheel `i` touches the ground: on flat ground (top face at z = 0) below the wheel
+    /// centre; on a relief at R + d/2 from the centre against the contact's normal n
+    /// ([`Self::ground_normal`]), d ≤ 0 the deepest point's signed distance.
     ///
     /// NOTE: contacts are soft, so a loaded wheel sinks δ ≈ 0.3 mm into the ground; the solver
     /// holds the midpoint of the two surfaces' points still, δ/2 below the surface. Measuring
@@ -57,14 +59,75 @@ impl World {
     pub(super) fn contact_point(&self, i: usize) -> Vec3 {
         let w = &self.wheels[i];
         let centre = self.physics.bodies[w.body].translation();
-        let bottom = centre.z - w.radius as f32;
-        let top = self.friction_map.ground.terrain().top() as f32;
-        let contact_z = if bottom < top {
-            (bottom + top) / 2.0
+        if !self.on_relief {
+            let bottom = centre.z - w.radius as f32;
+            let top = self.friction_map.ground.terrain().top() as f32;
+            let contact_z = if bottom < top {
+                (bottom + top) / 2.0
+            } else {
+                bottom
+            };
+            return Vec3::new(centre.x, centre.y, contact_z);
+        }
+        let (n, depth) = self.ground_normal_and_depth(i);
+        centre - n * (w.radius as f32 + depth.min(0.0) / 2.0)
+    }
+
+    /// The ground's unit normal at wheel `i`'s contact, out of the ground: z on flat ground;
+    /// on a relief the manifolds' normals weighted by their normal impulses (a wheel on a
+    /// grid edge touches two triangles), else the deepest's, else the terrain's under the
+    /// wheel centre.
+    pub(super) fn ground_normal(&self, i: usize) -> Vec3 {
+        if self.on_relief {
+            self.ground_normal_and_depth(i).0
         } else {
-            bottom
-        };
-        Vec3::new(centre.x, centre.y, contact_z)
+            Vec3::Z
+        }
+    }
+
+    /// [`Self::ground_normal`] and the deepest contact point's signed distance (m, < 0 in
+    /// penetration; 0 without contact).
+    fn ground_normal_and_depth(&self, i: usize) -> (Vec3, f32) {
+        let collider = self.wheels[i].collider;
+        let (mut weighted, mut deepest, mut depth) = (Vec3::ZERO, None, f32::INFINITY);
+        for pair in self.physics.narrow_phase.contact_pairs_with(collider) {
+            let Some(rigid) = pair.rigid() else { continue };
+            // The manifold normal points from collider 1 to collider 2.
+            let up = if pair.collider1 == collider {
+                -1.0
+            } else {
+                1.0
+            };
+            for manifold in &rigid.manifolds {
+                let n = manifold.data.normal * up;
+                for point in &manifold.points {
+                    weighted += n * point.data.impulse.max(0.0);
+                    if point.dist < depth {
+                        (depth, deepest) = (point.dist, Some(n));
+                    }
+                }
+            }
+        }
+        let normal = weighted.try_normalize().or(deepest).unwrap_or_else(|| {
+            let c = self.physics.bodies[self.wheels[i].body].translation();
+            let (x, y) = self.friction_map.local(c);
+            let terrain = self.friction_map.ground.terrain();
+            terrain
+                .under(x, y)
+                .map_or(Vec3::Z, |p| super::convert::to_vec3(&p.normal))
+        });
+        (normal, if depth.is_finite() { depth } else { 0.0 })
+    }
+
+    /// The components of `force` along and across the ground of normal `n` in the frame of
+    /// `heading` projected on it: (normal, along the heading, along n × heading), with that
+    /// frame's heading and lateral axes. On flat ground, (f_z, f·h, f·(z × h)) exactly.
+    pub(super) fn ground_frame(&self, n: Vec3, heading: Vec3) -> (Vec3, Vec3) {
+        if !self.on_relief {
+            return (heading, Vec3::Z.cross(heading));
+        }
+        let along = (heading - n * n.dot(heading)).normalize_or(heading);
+        (along, n.cross(along))
     }
 
     /// Measures the robot: pose and velocity of Q, wheel spin, contact forces and slip.
@@ -77,7 +140,6 @@ impl World {
         let up = rot * Vec3::Z;
         // Heading: the forward axis projected on the ground plane.
         let heading = Vec3::new(forward.x, forward.y, 0.0).normalize_or(Vec3::X);
-        let axle = Vec3::Z.cross(heading);
         let v_q = chassis.velocity_at_point(q);
         let chassis_angvel = chassis.angvel();
 
@@ -87,6 +149,9 @@ impl World {
             let axis = body.rotation() * w.drive_axis_in_body;
             let spin = (body.angvel() - chassis_angvel).dot(axis) as f64;
             let contact = self.contact_point(i);
+            // Slip and forces in the ground's tangent plane at the contact.
+            let n = self.ground_normal(i);
+            let (heading, axle) = self.ground_frame(n, heading);
             let v_c = body.velocity_at_point(contact);
             let slip_long = -(v_c.dot(heading)) as f64;
             let slip_lat = v_c.dot(axle) as f64;
@@ -94,10 +159,15 @@ impl World {
             let (force, touching) = self.ground_contact_force(w.collider);
             // Sliding friction the simulator applied itself (`physics.coulomb_sliding`).
             let force = force + self.applied_friction[i];
+            let normal_force = if self.on_relief {
+                force.dot(n)
+            } else {
+                force.z
+            };
             wheels[i] = WheelMeasurement {
                 spin_rate: spin,
                 ground_speed,
-                normal_force: force.z as f64,
+                normal_force: normal_force as f64,
                 friction_long: force.dot(heading) as f64,
                 friction_lat: force.dot(axle) as f64,
                 slip_long,
@@ -124,20 +194,44 @@ impl World {
             .iter()
             .fold(Vec3::ZERO, |sum, c| sum + self.ground_contact_force(*c).0);
         let (x, y) = self.friction_map.local(q);
+        // The chassis against the ground under Q: its tilt from the ground's normal, its
+        // heading's frame in the ground's tangent plane, and the grade along it.
+        let terrain = self.friction_map.ground.terrain();
+        let ground_up = match terrain.under(x, y) {
+            Some(p) if self.on_relief => super::convert::to_vec3(&p.normal),
+            _ => Vec3::Z,
+        };
+        let (along, across) = self.ground_frame(ground_up, heading);
+        let plumb = -self.physics.gravity.normalize_or(-Vec3::Z);
+        let tilt_cos = if self.on_relief {
+            up.dot(ground_up)
+        } else {
+            up.z
+        };
+        let caster_normal = if self.on_relief {
+            caster_force.dot(ground_up)
+        } else {
+            caster_force.z
+        };
         Measurement {
             t: self.time(),
             x,
             y,
             z: q.z as f64,
             theta: (heading.y as f64).atan2(heading.x as f64),
-            tilt: (up.z.clamp(-1.0, 1.0) as f64).acos(),
-            v: v_q.dot(heading) as f64,
-            lateral: v_q.dot(axle) as f64,
-            omega: chassis_angvel.z as f64,
+            tilt: (tilt_cos.clamp(-1.0, 1.0) as f64).acos(),
+            grade: (along.dot(plumb).clamp(-1.0, 1.0) as f64).asin(),
+            v: v_q.dot(along) as f64,
+            lateral: v_q.dot(across) as f64,
+            omega: if self.on_relief {
+                chassis_angvel.dot(ground_up) as f64
+            } else {
+                chassis_angvel.z as f64
+            },
             wheels,
-            caster_normal_force: caster_force.z as f64,
-            caster_friction_long: caster_force.dot(heading) as f64,
-            caster_friction_lat: caster_force.dot(axle) as f64,
+            caster_normal_force: caster_normal as f64,
+            caster_friction_long: caster_force.dot(along) as f64,
+            caster_friction_lat: caster_force.dot(across) as f64,
             caster_swivel_angle: self.swivel_angle(),
         }
     }

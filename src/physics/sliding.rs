@@ -7,8 +7,8 @@ use super::world::World;
 
 impl World {
     /// Coulomb's sliding friction on each wheel whose contact slides faster than
-    /// [`super::SLIDE_SPEED`] at the start of the step, along −v̂ (v the contact's tangential
-    /// velocity), at the contact point, of magnitude
+    /// [`super::SLIDE_SPEED`] at the start of the step, along −v̂ (v the contact's velocity in
+    /// the ground's tangent plane there), at the contact point, of magnitude
     ///
     /// ```text
     /// F = min(μ_k N, s / (K_v̂ dt)),   s = v̂·(v + Δv_τ),   K_v̂ = v̂ᵀ K v̂,
@@ -30,10 +30,21 @@ impl World {
             let (collider, body) = (self.wheels[i].collider, self.wheels[i].body);
             let contact = self.contact_point(i);
             let v = self.physics.bodies[body].velocity_at_point(contact);
-            let tangential = Vec3::new(v.x, v.y, 0.0);
+            // In the ground's tangent plane at the contact (z = 0 on flat ground).
+            let n = self.ground_normal(i);
+            let tangential = if self.on_relief {
+                v - n * v.dot(n)
+            } else {
+                Vec3::new(v.x, v.y, 0.0)
+            };
             let speed = tangential.length();
             let normal = if speed as f64 > super::SLIDE_SPEED {
-                self.ground_contact_force(collider).0.z
+                let force = self.ground_contact_force(collider).0;
+                if self.on_relief {
+                    force.dot(n)
+                } else {
+                    force.z
+                }
             } else {
                 0.0
             };

@@ -23,14 +23,32 @@ impl World {
         let chassis = &self.physics.bodies[self.chassis];
         let forward = chassis.rotation() * self.forward_in_chassis;
         let chassis_angvel = chassis.angvel();
-        let now = Vec3::new(forward.x, forward.y, 0.0).normalize_or(Vec3::X);
-        let (sin, cos) = (chassis_angvel.z * dt).sin_cos();
-        let heading = now * cos + Vec3::Z.cross(now) * sin;
-        let lateral = Vec3::Z.cross(heading);
+        // The plane of the law: z = 0 on flat ground; on a relief the tangent plane of the
+        // wheels' mean contact normal.
+        let up = if self.on_relief {
+            (self.ground_normal(0) + self.ground_normal(1)).normalize_or(Vec3::Z)
+        } else {
+            Vec3::Z
+        };
+        let onto = |v: Vec3| {
+            if self.on_relief {
+                v - up * v.dot(up)
+            } else {
+                Vec3::new(v.x, v.y, 0.0)
+            }
+        };
+        let now = onto(forward).normalize_or(Vec3::X);
+        let yaw_rate = if self.on_relief {
+            chassis_angvel.dot(up)
+        } else {
+            chassis_angvel.z
+        };
+        let (sin, cos) = (yaw_rate * dt).sin_cos();
+        let heading = now * cos + up.cross(now) * sin;
+        let lateral = up.cross(heading);
         let frame = |v: Vec3| Vector2::new(v.dot(heading) as f64, v.dot(lateral) as f64);
-        let frame_now = |v: Vec3| Vector2::new(v.dot(now) as f64, v.dot(Vec3::Z.cross(now)) as f64);
-        let gravity = self.physics.gravity;
-        let along = Vec3::new(gravity.x, gravity.y, 0.0);
+        let frame_now = |v: Vec3| Vector2::new(v.dot(now) as f64, v.dot(up.cross(now)) as f64);
+        let along = onto(self.physics.gravity);
 
         let points = [self.contact_point(0), self.contact_point(1)];
         let wheel = |i: usize| {
@@ -52,7 +70,12 @@ impl World {
                 free_velocity: free,
                 reference_speed: law.reference_speed(rolling, ground_speed),
                 normal: if touching {
-                    (force.z as f64).max(0.0)
+                    (if self.on_relief {
+                        force.dot(up)
+                    } else {
+                        force.z
+                    } as f64)
+                        .max(0.0)
                 } else {
                     0.0
                 },

@@ -86,6 +86,9 @@ pub struct World {
     pub(super) applied_friction: [Vec3; 2],
     /// Every collider of the robot's bodies.
     pub(super) colliders: Vec<ColliderHandle>,
+    /// Whether the ground has a relief (a height field): contacts are then measured in their
+    /// own tangent planes, not the plane z = 0.
+    pub(super) on_relief: bool,
     /// Whether the robot's ground contacts go through the contact hook.
     pub(super) hooked: bool,
     /// Whether the ground collider's own μ is not this robot's (in a batch: another robot's),
@@ -128,7 +131,14 @@ impl World {
             initial.x += origin[0];
             initial.y += origin[1];
         }
-        let bodies = insert_bodies(&mut physics, model, &initial, &setup.initial_slip);
+        let bodies = insert_bodies(
+            &mut physics,
+            model,
+            &initial,
+            &setup.initial_slip,
+            &setup.ground,
+            origin,
+        );
         let colliders = insert_colliders(&mut physics, model, robot, &bodies);
         // NOTE: Rapier folds the additional mass properties into a body (its world COM) only
         // at the first step; until then the COM is the body origin and the first measurement
@@ -163,6 +173,7 @@ impl World {
             .collect();
         let mut world = World {
             colliders: all_colliders,
+            on_relief: !setup.ground.terrain().is_plane(),
             hooked: false,
             foreign_ground: false,
             chassis: bodies[CHASSIS],
@@ -242,7 +253,12 @@ impl World {
         let (theta, preload) = (setup.initial.theta, setup.initial_slip.forces);
         let q = self.physics.bodies[self.chassis].translation();
         let (x, y) = self.friction_map.local(q);
-        let pull = self.friction_map.ground.terrain().gravity_at(x, y).0;
+        let pull = self
+            .friction_map
+            .ground
+            .terrain()
+            .gravity_at(x, y, setup.initial.theta)
+            .0;
         let preload = (self.tyre.is_some() && preload != [[0.0; 2]; 2]).then(|| {
             let (s, c) = theta.sin_cos();
             preload.map(|[x, y]| Vec3::new((c * x - s * y) as f32, (s * x + c * y) as f32, 0.0))

@@ -16,9 +16,13 @@ use crate::summary::Summary;
 pub type BatchRun<'a> = (&'a Scene, &'a RobotModel);
 
 /// What runs must share to step in one world (Rapier's parameters and gravity are one per
-/// world): runs with equal keys can be batched.
+/// world, and its ground one flat slab): runs with equal keys can be batched. A run on a
+/// relief goes alone (its name is its key).
 pub fn batch_key(scene: &Scene) -> String {
     let p = &scene.physics;
+    if !scene.ground.relief().is_empty() {
+        return format!("relief of {}", scene.name);
+    }
     format!(
         "dt={} substeps={} warmstart={} friction_in_bias_pass={} gravity={:?}",
         p.dt,
