@@ -78,11 +78,38 @@ impl NormalForces {
             in_body_frame(world, m.theta)
         };
         let wheels = |l: [f64; 3]| [l[0], l[1]];
+        let ground = &self.ground;
         match source {
             NormalForceSource::Paper => [self.paper_value; 2],
             NormalForceSource::Measured => [0, 1].map(|i| m.wheels[i].normal_force.max(0.0)),
-            NormalForceSource::Model => wheels(self.loads.at_on_slope(0.0, m.v * m.omega, along())),
-            NormalForceSource::Static => wheels(self.loads.at_on_slope(0.0, 0.0, along())),
+            NormalForceSource::Model => {
+                let loads = loads_on_terrain(&self.loads, ground, (m.x, m.y, m.theta), m.v);
+                wheels(loads.at_on_slope(0.0, m.v * m.omega, along()))
+            }
+            NormalForceSource::Static => {
+                let loads = loads_on_terrain(&self.loads, ground, (m.x, m.y, m.theta), 0.0);
+                wheels(loads.at_on_slope(0.0, 0.0, along()))
+            }
         }
     }
+}
+
+/// `loads` (taken under the gravity into the ground at the start) where the robot is on a
+/// relief, at pose (x, y, θ) moving at `speed` (m/s) along its heading: the statics scaled by
+/// the gravity into the ground there less the centripetal v² κ of the ground's curvature κ
+/// along the heading, (−g·n − v² κ) / g₀ (over a crest of radius ρ, m (g − v²/ρ)); 0 where
+/// v² κ exceeds it (the wheels leave the ground). On the plane: `loads` as they are.
+pub fn loads_on_terrain(
+    loads: &LoadModel,
+    ground: &Ground,
+    (x, y, theta): (f64, f64, f64),
+    speed: f64,
+) -> LoadModel {
+    let terrain = ground.terrain();
+    if terrain.is_plane() {
+        return *loads;
+    }
+    let into = terrain.gravity_at(x, y, theta).1;
+    let centripetal = speed * speed * terrain.curvature_along(x, y, theta);
+    loads.scaled((into - centripetal).max(0.0) / loads.gravity_into_ground())
 }

@@ -15,7 +15,7 @@ use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
 use crate::ground::{Friction, Ground};
 use crate::measurement::Measurement;
-use crate::normal_force::NormalForces;
+use crate::normal_force::{NormalForces, loads_on_terrain};
 use crate::robot::{LoadModel, WheelModel, in_body_frame};
 use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
@@ -170,7 +170,9 @@ impl AnalyticModels {
             .gravity_at(twin.x, twin.y, twin.theta)
             .0;
         let (a_x, a_y) = self.twin_accel;
-        let loads = (self.loads).at_on_slope(a_x, a_y, in_body_frame(along, twin.theta));
+        let pose = (twin.x, twin.y, twin.theta);
+        let loads = loads_on_terrain(&self.loads, &self.ground, pose, twin.velocity[0]);
+        let loads = loads.at_on_slope(a_x, a_y, in_body_frame(along, twin.theta));
         let twin_normal = [loads[0], loads[1]];
         self.model.set_plane_gravity(along);
         let twin_step = self

@@ -305,20 +305,40 @@ impl ReliefField {
         }
     }
 
-    /// The grid's surface under (x, y): a ray cast down in the field's frame.
+    /// The grid's surface under (x, y): the triangle of the field's cell there that holds
+    /// (x, y) seen from above, its plane's height and normal. (parry's ray cast on a height
+    /// field misses a ray down a grid line.)
     fn under(&self, x: f64, y: f64) -> Option<GroundPoint> {
-        let start = self.highest + RAY_START;
-        let origin = Vector::new(x as f32, start as f32, -y as f32);
-        let ray = Ray::new(origin, Vector::new(0.0, -1.0, 0.0));
-        let hit = self
-            .field
-            .cast_local_ray_and_get_normal(&ray, f32::MAX, true)?;
-        let n = hit.normal;
         // The field's (x, y, z) is the ground's (x, z, −y).
-        Some(GroundPoint {
-            height: start - hit.time_of_impact as f64,
-            normal: Vector3::new(n.x as f64, -n.z as f64, n.y as f64).normalize(),
-        })
+        let (px, pz) = (x as f32, -y as f32);
+        let (i, j) = self.field.cell_at_point(Vector::new(px, 0.0, pz))?;
+        let (left, right) = self.field.triangles_at(i, j);
+        let mut best: Option<(f32, parry3d::shape::Triangle)> = None;
+        for t in [left, right].into_iter().flatten() {
+            // The smallest barycentric coordinate of (x, z) in the triangle seen from above:
+            // ≥ 0 inside; the triangle with the largest holds the point (edges included).
+            let (a, b, c) = (t.a, t.b, t.c);
+            let det = (b.z - c.z) * (a.x - c.x) + (c.x - b.x) * (a.z - c.z);
+            if det.abs() < f32::EPSILON {
+                continue;
+            }
+            let l1 = ((b.z - c.z) * (px - c.x) + (c.x - b.x) * (pz - c.z)) / det;
+            let l2 = ((c.z - a.z) * (px - c.x) + (a.x - c.x) * (pz - c.z)) / det;
+            let inside = l1.min(l2).min(1.0 - l1 - l2);
+            if best.is_none_or(|(score, _)| inside > score) {
+                best = Some((inside, t));
+            }
+        }
+        let (_, t) = best?;
+        let mut n = (t.b - t.a).cross(t.c - t.a);
+        if n.y < 0.0 {
+            n = -n;
+        }
+        let n = Vector3::new(n.x as f64, -n.z as f64, n.y as f64).try_normalize(1e-12)?;
+        // The plane through a with normal n, at (x, y).
+        let a = Vector3::new(t.a.x as f64, -t.a.z as f64, t.a.y as f64);
+        let height = a.z - (n.x * (x - a.x) + n.y * (y - a.y)) / n.z;
+        Some(GroundPoint { height, normal: n })
     }
 }
 

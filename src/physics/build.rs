@@ -210,9 +210,14 @@ fn on_relief(
     }
     let up = up.try_normalize(1e-12).unwrap_or_else(Vector3::z);
     let tilt = UnitQuaternion::rotation_between(&Vector3::z(), &up).unwrap_or_default();
-    // Q stands q_height over the plane, along its normal.
-    let on_plane = right.z + (up.x * (right.x - q_scene.x) + up.y * (right.y - q_scene.y)) / up.z;
-    let q = Vector3::new(init.x, init.y, on_plane) + up * model.q_height();
+    // Q stands q_height over the plane along its normal, at the start's (x, y): over the
+    // plane's point p with p_xy = (x, y) − q_height n_xy.
+    let (px, py) = (
+        q_scene.x - up.x * model.q_height(),
+        q_scene.y - up.y * model.q_height(),
+    );
+    let on_plane = right.z + (up.x * (right.x - px) + up.y * (right.y - py)) / up.z;
+    let q = Vector3::new(init.x, init.y, on_plane + up.z * model.q_height());
     Some((q, tilt * yaw, up))
 }
 

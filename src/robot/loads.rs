@@ -28,6 +28,20 @@ pub struct LoadModel {
 }
 
 impl LoadModel {
+    /// The same robot under `factor` × the gravity into the ground its statics were taken
+    /// under (the static loads scaled; the transfer rules unchanged).
+    pub fn scaled(self, factor: f64) -> Self {
+        LoadModel {
+            static_loads: self.static_loads.map(|l| l * factor),
+            ..self
+        }
+    }
+
+    /// The gravity into the ground its statics were taken under (m/s²): ΣN / m.
+    pub fn gravity_into_ground(&self) -> f64 {
+        self.static_loads.iter().sum::<f64>() / self.mass
+    }
+
     /// The same robot on tyres of lateral stiffness `per_load` × N (1/m; 0: rigid).
     pub fn with_lateral_compliance(self, per_load: f64) -> Self {
         LoadModel {

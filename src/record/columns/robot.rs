@@ -44,8 +44,15 @@ pub(super) const ROBOT: &[Spec] = {
             "tilt",
             "rad",
             None,
-            "chassis tilt from vertical",
+            "chassis tilt from the ground's normal under Q",
             R(|s| s.measurement.tilt),
+        ),
+        (
+            "grade",
+            "rad",
+            Some("grade"),
+            "the ground's grade along the heading under Q (uphill > 0)",
+            R(|s| s.measurement.grade),
         ),
         (
             "e_x",

@@ -15,7 +15,7 @@ use rerun::{Color, RecordingStream, TimeColumn};
 
 use super::RecordParams;
 use super::columns::{Column, columns_with};
-use crate::ground::Ground;
+use crate::ground::{Ground, Terrain};
 use crate::measurement::Side;
 use crate::robot::{CHASSIS, RobotModel};
 use crate::sample::Sample;
@@ -26,6 +26,8 @@ use static_scene::{p3, quat};
 pub const TIMELINE: &str = "sim_time";
 /// Most points kept in the travelled path.
 const PATH_POINTS: usize = 1500;
+/// How far the travelled path is drawn over the ground (m).
+const PATH_ABOVE: f64 = 0.005;
 
 /// Samples buffered before they are sent.
 pub const FLUSH_EVERY: usize = 500;
@@ -62,6 +64,9 @@ struct Ghost {
 /// Buffered Rerun logging of one run.
 pub struct RerunRecorder {
     ghost: Option<Ghost>,
+    /// The ground's relief, that the path and the ghost follow; `None` on a plane (drawn at
+    /// z = 0).
+    relief: Option<Terrain>,
     stream: RecordingStream,
     rrd_file: Option<RrdFile>,
     viewer: Option<ViewerLink>,
@@ -99,7 +104,7 @@ impl RerunRecorder {
         stream.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
         let reference = setup.trajectory.polyline(setup.duration, n_path);
-        static_scene::log_reference(&stream, &reference)?;
+        static_scene::log_reference(&stream, &reference, ground)?;
         static_scene::log_ground(&stream, ground, &reference, setup.start)?;
         let body_entities = static_scene::log_robot(&stream, model)?;
         static_scene::log_close_up_frame(&stream, model, &body_entities[CHASSIS])?;
@@ -145,6 +150,7 @@ impl RerunRecorder {
         let record_dt = 1.0 / setup.params.rate;
         Ok(RerunRecorder {
             ghost,
+            relief: (!ground.terrain().is_plane()).then(|| ground.terrain().clone()),
             stream,
             rrd_file,
             viewer,
@@ -192,14 +198,33 @@ impl RerunRecorder {
         }
         if let Some(g) = self.ghost.as_mut() {
             let twin = sample.analytic.map(|a| a.twin).unwrap_or_default();
-            let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), twin.theta);
-            let q = Vector3::new(twin.x, twin.y, g.q_height);
-            g.translations.push(p3(&(q - yaw * g.q_in_chassis)));
-            g.rotations.push(quat(&yaw));
+            let (q, rotation) = match &self.relief {
+                None => (
+                    Vector3::new(twin.x, twin.y, g.q_height),
+                    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), twin.theta),
+                ),
+                // Standing on the ground under Q: tilted to its normal n there, Q over (x, y)
+                // at q_height from the ground's tangent plane.
+                Some(terrain) => {
+                    let under = terrain.under(twin.x, twin.y);
+                    let height = under.map_or(0.0, |p| p.height);
+                    let n = under.map_or(Vector3::z(), |p| p.normal);
+                    let q_z = height + g.q_height / n.z.max(0.1);
+                    (
+                        Vector3::new(twin.x, twin.y, q_z),
+                        static_scene::standing_on(&n, twin.theta),
+                    )
+                }
+            };
+            g.translations.push(p3(&(q - rotation * g.q_in_chassis)));
+            g.rotations.push(quat(&rotation));
         }
         if self.samples_seen.is_multiple_of(self.path_every) {
             let m = &sample.measurement;
-            self.path.push([m.x as f32, m.y as f32, 0.005]);
+            self.path.push(match &self.relief {
+                None => [m.x as f32, m.y as f32, PATH_ABOVE as f32],
+                Some(terrain) => static_scene::on_relief(terrain, m.x, m.y, PATH_ABOVE),
+            });
             // The whole path is logged again every second: keep it at most PATH_POINTS long
             // (halving its resolution when full) so a long run's recording grows linearly.
             if self.path.len() > PATH_POINTS {
