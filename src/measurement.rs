@@ -91,9 +91,11 @@ pub struct Measurement {
     pub z: f64,
     /// Heading θ (rad), wrapped to (−π, π].
     pub theta: f64,
-    /// Angle between the chassis z axis and the ground's normal under Q (rad).
+    /// Angle between the chassis z axis and the normal of the ground it stands on (the plane
+    /// through the ground under its three contacts) (rad).
     pub tilt: f64,
-    /// The ground's grade along the heading under Q (rad, positive uphill): the angle between
+    /// The grade along the heading of the ground the robot stands on (rad, positive uphill),
+    /// the angle between
     /// the heading projected on the ground's tangent plane and the horizontal (normal to
     /// gravity); a uniform slope's is in gravity.
     pub grade: f64,

@@ -74,7 +74,7 @@ impl NormalForces {
             s => s,
         };
         let along = || {
-            let world = self.ground.terrain().gravity_at(m.x, m.y, m.theta).0;
+            let world = pull_on_robot(&self.loads, &self.ground, (m.x, m.y, m.theta));
             in_body_frame(world, m.theta)
         };
         let wheels = |l: [f64; 3]| [l[0], l[1]];
@@ -94,6 +94,38 @@ impl NormalForces {
     }
 }
 
+/// Gravity along the ground on a robot at pose (x, y, θ) (world x, y; m/s²), as
+/// [`crate::ground::Terrain::gravity_at`] gives it under one point: on a relief, the mean of
+/// its splits under the three contacts weighted by their static loads (a robot whose wheels are
+/// on a ramp and whose caster is still on the level feels their shares of each grade). On the
+/// plane, the split under Q.
+pub fn pull_on_robot(
+    loads: &LoadModel,
+    ground: &Ground,
+    (x, y, theta): (f64, f64, f64),
+) -> [f64; 2] {
+    let terrain = ground.terrain();
+    if terrain.is_plane() {
+        return terrain.gravity_at(x, y, theta).0;
+    }
+    let (s, c) = theta.sin_cos();
+    let a = loads.half_track;
+    let contacts = [
+        (x + s * a, y - c * a),
+        (x - s * a, y + c * a),
+        (x + c * loads.caster_x, y + s * loads.caster_x),
+    ];
+    let total: f64 = loads.static_loads.iter().sum();
+    let mut pull = [0.0; 2];
+    for ((px, py), load) in contacts.into_iter().zip(loads.static_loads) {
+        let along = terrain.gravity_at(px, py, theta).0;
+        for j in 0..2 {
+            pull[j] += along[j] * load / total;
+        }
+    }
+    pull
+}
+
 /// `loads` (taken under the gravity into the ground at the start) where the robot is on a
 /// relief, at pose (x, y, θ) moving at `speed` (m/s) along its heading: the statics scaled by
 /// the gravity into the ground there less the centripetal v² κ of the ground's curvature κ
@@ -110,6 +142,14 @@ pub fn loads_on_terrain(
         return *loads;
     }
     let into = terrain.gravity_at(x, y, theta).1;
-    let centripetal = speed * speed * terrain.curvature_along(x, y, theta);
+    // A curvature sharper than a wheel (a step's edge) is not one the robot's centre follows:
+    // there the models' smooth-ground assumption does not hold, and they take none.
+    let curvature = terrain.curvature_along(x, y, theta);
+    let curvature = if curvature.abs() * loads.wheel_radius > 1.0 {
+        0.0
+    } else {
+        curvature
+    };
+    let centripetal = speed * speed * curvature;
     loads.scaled((into - centripetal).max(0.0) / loads.gravity_into_ground())
 }

@@ -124,24 +124,37 @@ fn parse_override(assignment: &str) -> Result<Override, OverrideError> {
 /// Sets the dotted `key` of `table` to `value`, creating the tables on the way.
 fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), OverrideError> {
     let parts: Vec<&str> = key.split('.').collect();
+    let not_a_table = |i: usize| OverrideError::NotATable {
+        table: shorten(&parts[..=i].join("."), SHOWN_VALUE),
+        key: shorten(key, SHOWN_VALUE),
+    };
     let mut current = table;
-    for (i, part) in parts.iter().enumerate() {
+    let mut i = 0;
+    while i < parts.len() {
+        let part = parts[i];
         if i + 1 == parts.len() {
-            current.insert((*part).to_string(), value);
+            current.insert(part.to_string(), value);
             return Ok(());
         }
         let entry = current
-            .entry((*part).to_string())
+            .entry(part.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         current = match entry {
             toml::Value::Table(t) => t,
-            _ => {
-                return Err(OverrideError::NotATable {
-                    table: shorten(&parts[..=i].join("."), SHOWN_VALUE),
-                    key: shorten(key, SHOWN_VALUE),
-                });
+            // An element of an array of tables by its index: `ground.ramps.0.grade_deg`.
+            toml::Value::Array(items) if i + 2 < parts.len() => {
+                let index: Option<usize> = parts[i + 1].parse().ok();
+                match index.and_then(|k| items.get_mut(k)) {
+                    Some(toml::Value::Table(t)) => {
+                        i += 1;
+                        t
+                    }
+                    _ => return Err(not_a_table(i + 1)),
+                }
             }
+            _ => return Err(not_a_table(i)),
         };
+        i += 1;
     }
     Ok(())
 }

@@ -305,3 +305,68 @@ fn a_flat_height_map_is_the_plane() {
     // the box's (see the ramp over the whole ground above).
     assert!(gap < 5e-4, "{gap:.3e} m apart");
 }
+
+/// The analytic twin on the terrain: its loads from the normal and curvature of the ground
+/// under it, against the contacts' on a 10° ramp (while on the ramp, clear of its foot and top)
+/// and over a crest (the mean within 5 cm of it), and how far its path strays from the
+/// physics' (it is fed the same torques, open loop).
+#[test]
+fn the_twin_follows_the_ramp_and_the_crest() {
+    let mut on_ramp = ramp(10.0, 0.7).to_vec();
+    on_ramp.push("analytic.enabled=true".into());
+    on_ramp.push("duration=6.0".into());
+    let (run, _) = samples(RAMP_CLIMB, &refs(&on_ramp));
+    let mut worst: f64 = 0.0;
+    for s in run.iter().filter(|s| (0.5..2.0).contains(&s.measurement.x)) {
+        let twin = s.analytic.as_ref().expect("the twin runs").twin_normal;
+        for (i, w) in s.measurement.wheels.iter().enumerate() {
+            worst = worst.max((twin[i] / w.normal_force - 1.0).abs());
+        }
+    }
+    let last = run.last().unwrap();
+    let twin = last.analytic.as_ref().unwrap();
+    let strayed = (twin.twin.x - last.measurement.x).hypot(twin.twin.y - last.measurement.y);
+    println!(
+        "ramp: twin loads {:.2} % off at worst, {strayed:.4} m apart",
+        100.0 * worst
+    );
+    assert!(
+        worst < 0.03,
+        "the twin's loads {:.2} % off on the ramp",
+        100.0 * worst
+    );
+    assert!(
+        strayed < 0.05,
+        "the twin {strayed:.4} m from the robot after 6 s"
+    );
+
+    let (length, height, speed) = (2.4, 0.146, 1.5);
+    let overrides = [
+        format!("ground.humps=[{{ at = 1.5, length = {length}, height = {height} }}]"),
+        format!("trajectory.speed={speed}"),
+        format!("initial.v={speed}"),
+    ];
+    let (run, _) = samples(HUMP, &refs(&overrides));
+    // Each over the crest where it is: the twin a little behind the robot.
+    let over_crest = |x: fn(&Sample) -> f64, f: &dyn Fn(&Sample) -> f64| {
+        let crest: Vec<f64> = (run.iter())
+            .filter(|s| (x(s) - 1.5).abs() < 0.05)
+            .map(f)
+            .collect();
+        crest.iter().sum::<f64>() / crest.len() as f64
+    };
+    for i in 0..2 {
+        let twin = over_crest(|s| s.analytic.as_ref().unwrap().twin.x, &|s| {
+            s.analytic.as_ref().unwrap().twin_normal[i]
+        });
+        let measured = over_crest(|s| s.measurement.x, &|s| {
+            s.measurement.wheels[i].normal_force
+        });
+        println!("crest: wheel {i} twin {twin:.2} N, contacts {measured:.2} N");
+        assert!(
+            // measured 7.1 % and 7.0 % under (2026-12): see docs/terrain.md.
+            (twin / measured - 1.0).abs() < 0.10,
+            "wheel {i}: the twin carries {twin:.2} N over the crest, the contacts {measured:.2} N"
+        );
+    }
+}

@@ -15,7 +15,7 @@ use super::slip::SlipModel;
 use super::{AnalyticParams, Params, State};
 use crate::ground::{Friction, Ground};
 use crate::measurement::Measurement;
-use crate::normal_force::{NormalForces, loads_on_terrain};
+use crate::normal_force::{NormalForces, loads_on_terrain, pull_on_robot};
 use crate::robot::{LoadModel, WheelModel, in_body_frame};
 use crate::setup::RunSetup;
 use crate::slip::SlipCriterion;
@@ -164,11 +164,7 @@ impl AnalyticModels {
         let torque = motor(&twin);
         let applied = motor(&measured);
         // Gravity along the ground under each robot (parry3d's normal there).
-        let along = self
-            .ground
-            .terrain()
-            .gravity_at(twin.x, twin.y, twin.theta)
-            .0;
+        let along = pull_on_robot(&self.loads, &self.ground, (twin.x, twin.y, twin.theta));
         let (a_x, a_y) = self.twin_accel;
         let pose = (twin.x, twin.y, twin.theta);
         let loads = loads_on_terrain(&self.loads, &self.ground, pose, twin.velocity[0]);
@@ -178,12 +174,9 @@ impl AnalyticModels {
         let twin_step = self
             .model
             .step(&twin, torque, twin_normal, self.friction(&twin), dt);
-        self.model.set_plane_gravity(
-            self.ground
-                .terrain()
-                .gravity_at(measured.x, measured.y, measured.theta)
-                .0,
-        );
+        let measured_pose = (measured.x, measured.y, measured.theta);
+        self.model
+            .set_plane_gravity(pull_on_robot(&self.loads, &self.ground, measured_pose));
 
         let normal = self.predictor_normals.resolve(m);
         let friction = self.friction(&measured);

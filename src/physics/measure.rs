@@ -130,6 +130,29 @@ impl World {
         (along, n.cross(along))
     }
 
+    /// The normal of the ground the robot stands on: of the plane through the ground under its
+    /// two wheels' contacts and its caster (a step under Q alone is not the ground it stands
+    /// on); the ground's under Q where the three are in a line.
+    fn footprint_normal(&self) -> Vec3 {
+        let terrain = self.friction_map.ground.terrain();
+        let on_ground = |p: Vec3| {
+            let (x, y) = self.friction_map.local(p);
+            let h = terrain.under(x, y).map_or(0.0, |g| g.height);
+            nalgebra::Vector3::new(x, y, h)
+        };
+        let caster = (self.caster_colliders.first())
+            .map(|c| self.physics.colliders[*c].position().translation)
+            .unwrap_or_else(|| self.physics.bodies[self.chassis].translation());
+        let [right, left, caster] =
+            [self.contact_point(0), self.contact_point(1), caster].map(on_ground);
+        let n = (left - right).cross(&(caster - right));
+        let n = if n.z < 0.0 { -n } else { n };
+        match n.try_normalize(1e-9) {
+            Some(n) => super::convert::to_vec3(&n),
+            None => Vec3::Z,
+        }
+    }
+
     /// Measures the robot: pose and velocity of Q, wheel spin, contact forces and slip.
     pub fn measure(&self) -> Measurement {
         let bodies = &self.physics.bodies;
@@ -194,12 +217,12 @@ impl World {
             .iter()
             .fold(Vec3::ZERO, |sum, c| sum + self.ground_contact_force(*c).0);
         let (x, y) = self.friction_map.local(q);
-        // The chassis against the ground under Q: its tilt from the ground's normal, its
+        // The chassis against the ground it stands on: its tilt from the ground's normal, its
         // heading's frame in the ground's tangent plane, and the grade along it.
-        let terrain = self.friction_map.ground.terrain();
-        let ground_up = match terrain.under(x, y) {
-            Some(p) if self.on_relief => super::convert::to_vec3(&p.normal),
-            _ => Vec3::Z,
+        let ground_up = if self.on_relief {
+            self.footprint_normal()
+        } else {
+            Vec3::Z
         };
         let (along, across) = self.ground_frame(ground_up, heading);
         let plumb = -self.physics.gravity.normalize_or(-Vec3::Z);

@@ -44,14 +44,14 @@ pub(super) const ROBOT: &[Spec] = {
             "tilt",
             "rad",
             None,
-            "chassis tilt from the ground's normal under Q",
+            "chassis tilt from the normal of the ground under its contacts",
             R(|s| s.measurement.tilt),
         ),
         (
             "grade",
             "rad",
             Some("grade"),
-            "the ground's grade along the heading under Q (uphill > 0)",
+            "grade of the ground under its contacts along the heading (uphill > 0)",
             R(|s| s.measurement.grade),
         ),
         (
