@@ -370,3 +370,17 @@ fn the_twin_follows_the_ramp_and_the_crest() {
         );
     }
 }
+
+/// Where the analytic models' smooth-ground assumption breaks (a kerb), the comparison says
+/// so; on a hump it does not.
+#[test]
+fn the_comparison_names_the_steps_the_analytic_models_do_not_hold_over() {
+    let kerb = common::scene("scenes/terrain/kerb.toml", &["duration=0.1"]);
+    let (report, _dir) = common::run_with_outputs(&kerb, Default::default());
+    let (comparison, _) = report.comparison.expect("the analytic models run");
+    assert_eq!(comparison.assumptions_broken.len(), 1);
+    assert!(comparison.assumptions_broken[0].starts_with("ground.steps[0]: a 0.02 m step"));
+    let hump = common::scene(HUMP, &["duration=0.1"]);
+    let (report, _dir) = common::run_with_outputs(&hump, Default::default());
+    assert!(report.comparison.unwrap().0.assumptions_broken.is_empty());
+}

@@ -149,6 +149,9 @@ fn print_report(report: &twmr_sim::runner::RunReport) {
             "analytic vs physics: slip onset physics {:?} s, slip model {:?} s, paper criterion {:?} s; twin divergence (t, m) {:?}",
             c.onset_physics, c.onset_predict, c.onset_paper, c.twin_divergence
         );
+        for note in &c.assumptions_broken {
+            eprintln!("note: {note}");
+        }
     }
     for p in [&report.rrd_path, &report.csv_path].into_iter().flatten() {
         eprintln!("wrote {}", p.display());

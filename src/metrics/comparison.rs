@@ -76,6 +76,10 @@ pub struct SlipComparison {
     pub twin_divergence: Vec<(f64, f64)>,
     /// Distance the physics robot travelled (m).
     pub distance_travelled: f64,
+    /// Where the analytic models' assumptions do not hold in this run (a step of the ground),
+    /// in words.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub assumptions_broken: Vec<String>,
 }
 
 impl SlipComparison {
@@ -106,7 +110,21 @@ impl SlipComparison {
             confusion_twin: Confusion::default(),
             twin_divergence: Vec::new(),
             distance_travelled: 0.0,
+            assumptions_broken: Vec::new(),
         }
+    }
+
+    /// The same comparison, saying where the analytic models' smooth-ground assumption breaks
+    /// on `ground`: at each of its steps.
+    pub fn on_ground(mut self, ground: &crate::ground::GroundSpec) -> Self {
+        for (i, step) in ground.steps.iter().enumerate() {
+            self.assumptions_broken.push(format!(
+                "ground.steps[{i}]: a {} m step {} m along {}°: the analytic models assume \
+                 smooth ground and do not hold while a contact crosses it",
+                step.height, step.at, step.heading_deg
+            ));
+        }
+        self
     }
 
     /// Adds one physics step (samples without analytic data are ignored).

@@ -180,10 +180,10 @@ impl SceneRun {
             _name_held: name_held,
             recorders,
             metrics: Metrics::new(scene.physics.dt),
-            comparison: scene
-                .analytic
-                .enabled
-                .then(|| SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion())),
+            comparison: scene.analytic.enabled.then(|| {
+                SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion())
+                    .on_ground(&scene.ground)
+            }),
         })
     }
 
