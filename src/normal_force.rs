@@ -94,30 +94,33 @@ impl NormalForces {
     }
 }
 
+/// Where the three contacts of a robot at pose (x, y, θ) touch the ground, `[right, left,
+/// caster]` (x, y) (m): the wheels half a track either side of Q, the caster `caster_x` along
+/// the heading.
+fn contacts(loads: &LoadModel, (x, y, theta): (f64, f64, f64)) -> [(f64, f64); 3] {
+    let (s, c) = theta.sin_cos();
+    let a = loads.half_track;
+    [
+        (x + s * a, y - c * a),
+        (x - s * a, y + c * a),
+        (x + c * loads.caster_x, y + s * loads.caster_x),
+    ]
+}
+
 /// Gravity along the ground on a robot at pose (x, y, θ) (world x, y; m/s²), as
 /// [`crate::ground::Terrain::gravity_at`] gives it under one point: on a relief, the mean of
 /// its splits under the three contacts weighted by their static loads (a robot whose wheels are
 /// on a ramp and whose caster is still on the level feels their shares of each grade). On the
 /// plane, the split under Q.
-pub fn pull_on_robot(
-    loads: &LoadModel,
-    ground: &Ground,
-    (x, y, theta): (f64, f64, f64),
-) -> [f64; 2] {
+pub fn pull_on_robot(loads: &LoadModel, ground: &Ground, pose: (f64, f64, f64)) -> [f64; 2] {
     let terrain = ground.terrain();
+    let (x, y, theta) = pose;
     if terrain.is_plane() {
         return terrain.gravity_at(x, y, theta).0;
     }
-    let (s, c) = theta.sin_cos();
-    let a = loads.half_track;
-    let contacts = [
-        (x + s * a, y - c * a),
-        (x - s * a, y + c * a),
-        (x + c * loads.caster_x, y + s * loads.caster_x),
-    ];
     let total: f64 = loads.static_loads.iter().sum();
     let mut pull = [0.0; 2];
-    for ((px, py), load) in contacts.into_iter().zip(loads.static_loads) {
+    for ((px, py), load) in contacts(loads, pose).into_iter().zip(loads.static_loads) {
         let along = terrain.gravity_at(px, py, theta).0;
         for j in 0..2 {
             pull[j] += along[j] * load / total;
@@ -127,29 +130,39 @@ pub fn pull_on_robot(
 }
 
 /// `loads` (taken under the gravity into the ground at the start) where the robot is on a
-/// relief, at pose (x, y, θ) moving at `speed` (m/s) along its heading: the statics scaled by
-/// the gravity into the ground there less the centripetal v² κ of the ground's curvature κ
-/// along the heading, (−g·n − v² κ) / g₀ (over a crest of radius ρ, m (g − v²/ρ)); 0 where
-/// v² κ exceeds it (the wheels leave the ground). On the plane: `loads` as they are.
+/// relief, at pose (x, y, θ) moving at `speed` (m/s) along its heading: each contact's static
+/// load scaled by the gravity into the ground under it less the centripetal v² κ of the
+/// ground's curvature κ along the heading there, (−g·n − v² κ) / g₀ (over a crest of radius ρ,
+/// m (g − v²/ρ)); 0 where v² κ exceeds it (the contact leaves the ground). On the plane:
+/// `loads` as they are.
 pub fn loads_on_terrain(
     loads: &LoadModel,
     ground: &Ground,
-    (x, y, theta): (f64, f64, f64),
+    pose: (f64, f64, f64),
     speed: f64,
 ) -> LoadModel {
     let terrain = ground.terrain();
     if terrain.is_plane() {
         return *loads;
     }
-    let into = terrain.gravity_at(x, y, theta).1;
-    // A curvature sharper than a wheel (a step's edge) is not one the robot's centre follows:
-    // there the models' smooth-ground assumption does not hold, and they take none.
-    let curvature = terrain.curvature_along(x, y, theta);
-    let curvature = if curvature.abs() * loads.wheel_radius > 1.0 {
-        0.0
-    } else {
-        curvature
-    };
-    let centripetal = speed * speed * curvature;
-    loads.scaled((into - centripetal).max(0.0) / loads.gravity_into_ground())
+    let theta = pose.2;
+    let g0 = loads.gravity_into_ground();
+    let factors = contacts(loads, pose).map(|(x, y)| {
+        let into = terrain.gravity_at(x, y, theta).1;
+        // A curvature sharper than a wheel (a step's edge) is not one the robot's centre
+        // follows: there the models' smooth-ground assumption does not hold, and they take none.
+        let curvature = terrain.curvature_along(x, y, theta);
+        let curvature = if curvature.abs() * loads.wheel_radius > 1.0 {
+            0.0
+        } else {
+            curvature
+        };
+        (into - speed * speed * curvature).max(0.0) / g0
+    });
+    // The wheels take the mean of theirs: the open-loop twin climbing with its centre of mass
+    // behind the axle is unstable in yaw, and the grid's rounding (1e-7 between the two
+    // wheels' triangles) would start it weaving (measured: 0.16 m sideways after 5 s on a 10°
+    // ramp).
+    let wheels = (factors[0] + factors[1]) / 2.0;
+    loads.scaled_each([wheels, wheels, factors[2]])
 }

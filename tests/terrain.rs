@@ -306,26 +306,40 @@ fn a_flat_height_map_is_the_plane() {
     assert!(gap < 5e-4, "{gap:.3e} m apart");
 }
 
-/// The analytic twin on the terrain: its loads from the normal and curvature of the ground
-/// under it, against the contacts' on a 10° ramp (while on the ramp, clear of its foot and top)
-/// and over a crest (the mean within 5 cm of it), and how far its path strays from the
-/// physics' (it is fed the same torques, open loop).
+/// The analytic twin on the terrain: its wheels' loads from the normal and curvature of the
+/// ground under each contact, against the contacts' on a 10° ramp (in 10 cm bins while on the
+/// ramp, clear of its foot and top) and over a crest (the mean within 5 cm of it), and how far
+/// along the ramp its path strays from the physics' (it is fed the same torques, open loop).
 #[test]
 fn the_twin_follows_the_ramp_and_the_crest() {
     let mut on_ramp = ramp(10.0, 0.7).to_vec();
     on_ramp.push("analytic.enabled=true".into());
     on_ramp.push("duration=6.0".into());
     let (run, _) = samples(RAMP_CLIMB, &refs(&on_ramp));
+    // Bins of 10 cm: the contacts' force is not smooth step by step on a grid (a step at 0 N
+    // where a wheel crosses a triangle edge).
     let mut worst: f64 = 0.0;
-    for s in run.iter().filter(|s| (0.5..2.0).contains(&s.measurement.x)) {
-        let twin = s.analytic.as_ref().expect("the twin runs").twin_normal;
-        for (i, w) in s.measurement.wheels.iter().enumerate() {
-            worst = worst.max((twin[i] / w.normal_force - 1.0).abs());
-        }
+    for bin in 0..15 {
+        let lo = 0.5 + 0.1 * bin as f64;
+        let here: Vec<&Sample> = (run.iter())
+            .filter(|s| (lo..lo + 0.1).contains(&s.measurement.x))
+            .collect();
+        // The two wheels' sum: the open-loop twin weaves (below), which moves load between
+        // them.
+        let sum = |f: &dyn Fn(&Sample) -> f64| here.iter().map(|s| f(s)).sum::<f64>();
+        let twin = sum(&|s| {
+            let n = s.analytic.as_ref().expect("the twin runs").twin_normal;
+            n[0] + n[1]
+        });
+        let measured = sum(&|s| s.measurement.wheels.iter().map(|w| w.normal_force).sum());
+        worst = worst.max((twin / measured - 1.0).abs());
     }
-    let last = run.last().unwrap();
+    let last = run.iter().find(|s| s.t >= 4.0).unwrap();
     let twin = last.analytic.as_ref().unwrap();
-    let strayed = (twin.twin.x - last.measurement.x).hypot(twin.twin.y - last.measurement.y);
+    // Along the ramp; sideways the open-loop twin weaves (it is not steered, and climbing with
+    // its centre of mass behind the axle its yaw is unstable: 0.15 m after 6 s, from the
+    // physics' torques of a robot steered on a grid), so after 4 s, 2 m up the ramp.
+    let strayed = (twin.twin.x - last.measurement.x).abs();
     println!(
         "ramp: twin loads {:.2} % off at worst, {strayed:.4} m apart",
         100.0 * worst
@@ -355,20 +369,20 @@ fn the_twin_follows_the_ramp_and_the_crest() {
             .collect();
         crest.iter().sum::<f64>() / crest.len() as f64
     };
-    for i in 0..2 {
-        let twin = over_crest(|s| s.analytic.as_ref().unwrap().twin.x, &|s| {
-            s.analytic.as_ref().unwrap().twin_normal[i]
-        });
-        let measured = over_crest(|s| s.measurement.x, &|s| {
-            s.measurement.wheels[i].normal_force
-        });
-        println!("crest: wheel {i} twin {twin:.2} N, contacts {measured:.2} N");
-        assert!(
-            // measured 7.1 % and 7.0 % under (2026-12): see docs/terrain.md.
-            (twin / measured - 1.0).abs() < 0.10,
-            "wheel {i}: the twin carries {twin:.2} N over the crest, the contacts {measured:.2} N"
-        );
-    }
+    let twin = over_crest(|s| s.analytic.as_ref().unwrap().twin.x, &|s| {
+        let n = s.analytic.as_ref().unwrap().twin_normal;
+        n[0] + n[1]
+    });
+    let measured = over_crest(|s| s.measurement.x, &|s| {
+        s.measurement.wheels.iter().map(|w| w.normal_force).sum()
+    });
+    println!("crest: wheels' sum twin {twin:.2} N, contacts {measured:.2} N");
+    assert!(
+        // measured 0.2 % (2026-12); with the crest's curvature under Q for the caster too,
+        // 7 % under.
+        (twin / measured - 1.0).abs() < 0.03,
+        "the twin's wheels carry {twin:.2} N over the crest, the contacts' {measured:.2} N"
+    );
 }
 
 /// Where the analytic models' smooth-ground assumption breaks (a kerb), the comparison says
@@ -383,4 +397,37 @@ fn the_comparison_names_the_steps_the_analytic_models_do_not_hold_over() {
     let hump = common::scene(HUMP, &["duration=0.1"]);
     let (report, _dir) = common::run_with_outputs(&hump, Default::default());
     assert!(report.comparison.unwrap().0.assumptions_broken.is_empty());
+}
+
+/// A height map counts in a run's fingerprint by what it holds: the same samples from another
+/// folder give the same fingerprint (a sweep resumes), other samples another (it reruns).
+#[test]
+fn a_height_map_counts_in_the_fingerprint_by_its_samples() {
+    let dir = common::temp_dir("height_map");
+    let urdf = std::fs::canonicalize("robots/twmr.urdf").unwrap();
+    let scene_in = |folder: &str, samples: &str| {
+        let folder = dir.path().join(folder);
+        std::fs::create_dir_all(&folder).unwrap();
+        std::fs::write(folder.join("map.csv"), samples).unwrap();
+        let file = folder.join("scene.toml");
+        std::fs::write(
+            &file,
+            format!(
+                "duration = 1.0\n[trajectory]\ntype = \"circle\"\ncenter = [0.0, 0.0]\nradius = 1.0\nomega = 0.1\n\
+                 [robot]\nurdf = {:?}\n[ground]\nhalf_size = 2.0\n\
+                 height_map = {{ file = \"map.csv\", resolution = 0.5 }}\n",
+                urdf.display().to_string()
+            ),
+        )
+        .unwrap();
+        twmr_sim::scene::Scene::load(&file, &[]).expect("scene loads")
+    };
+    let fingerprint = |scene: &twmr_sim::scene::Scene| {
+        twmr_sim::experiment::fingerprint::run_fingerprint(scene, &Ok("robot".into()))
+    };
+    let a = fingerprint(&scene_in("a", "0, 0.01\n0.02, 0\n"));
+    let same = fingerprint(&scene_in("b", "0, 0.01\n0.02, 0\n"));
+    let other = fingerprint(&scene_in("c", "0, 0.01\n0.03, 0\n"));
+    assert_eq!(a, same, "the same samples in another folder");
+    assert_ne!(a, other, "other samples");
 }

@@ -87,9 +87,18 @@ const FIELDS: &[Field] = &[
     one("theta", "rad", "heading, wrapped to (-pi, pi]", |i| {
         wrap(i.measurement.theta)
     }),
-    one("tilt", "rad", "tilt of the chassis from upright", |i| {
-        i.measurement.tilt
-    }),
+    one(
+        "tilt",
+        "rad",
+        "tilt of the chassis from the ground's normal",
+        |i| i.measurement.tilt,
+    ),
+    one(
+        "grade",
+        "rad",
+        "grade of the ground under the robot along its heading (uphill > 0)",
+        |i| i.measurement.grade,
+    ),
     one("v", "m/s", "forward speed of Q", |i| i.measurement.v),
     one(
         "lateral",

@@ -81,12 +81,26 @@ pub fn scene_without_paths(scene: &serde_json::Value) -> serde_json::Value {
     scene
 }
 
-/// The fingerprint of a run: its resolved scene (without paths) and its robot's fingerprint
-/// (or why the robot could not be loaded).
+/// The fingerprint of a run: its resolved scene (without paths; a height map by its samples)
+/// and its robot's fingerprint (or why the robot could not be loaded).
 pub fn run_fingerprint(scene: &Scene, robot: &Result<String, String>) -> String {
+    // A height map counts by what it holds, not where it is.
+    let map_content = (scene.ground.height_map.as_ref())
+        .and_then(|m| m.grid.as_ref())
+        .map(|grid| {
+            let bytes: Vec<u8> = grid.samples.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let hash = Fnv128::default().add(&bytes).hex();
+            format!("content {hash} ({} x {})", grid.rows, grid.cols)
+        });
     let scene = serde_json::to_value(scene).map_or_else(
         |e| format!("unserializable: {e}"),
-        |s| scene_without_paths(&s).to_string(),
+        |mut s| {
+            if let (Some(content), Some(map)) = (&map_content, s.pointer_mut("/ground/height_map"))
+            {
+                map["file"] = serde_json::Value::String(content.clone());
+            }
+            scene_without_paths(&s).to_string()
+        },
     );
     let robot = match robot {
         Ok(fingerprint) => format!("robot {fingerprint}"),

@@ -76,6 +76,7 @@ impl HeightGrid {
     fn from_csv(bytes: &[u8]) -> Result<HeightGrid, String> {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
+            .flexible(true)
             .trim(csv::Trim::All)
             .from_reader(bytes);
         let mut samples = Vec::new();

@@ -28,11 +28,13 @@ pub struct LoadModel {
 }
 
 impl LoadModel {
-    /// The same robot under `factor` × the gravity into the ground its statics were taken
-    /// under (the static loads scaled; the transfer rules unchanged).
-    pub fn scaled(self, factor: f64) -> Self {
+    /// The same robot with each static load `[right, left, caster]` scaled by its factor (the
+    /// gravity into the ground under each contact against the one the statics were taken
+    /// under; the transfer rules unchanged).
+    pub fn scaled_each(self, factors: [f64; 3]) -> Self {
+        let [r, l, c] = self.static_loads;
         LoadModel {
-            static_loads: self.static_loads.map(|l| l * factor),
+            static_loads: [r * factors[0], l * factors[1], c * factors[2]],
             ..self
         }
     }
