@@ -4,6 +4,7 @@
 //! Samples are buffered and sent as columns (`send_columns`) every [`FLUSH_EVERY`] samples:
 //! per-sample `log` calls would cost more than the physics.
 
+mod ground;
 mod sinks;
 mod static_scene;
 
@@ -105,7 +106,7 @@ impl RerunRecorder {
         let n_path = ((setup.duration * 20.0) as usize).clamp(200, 20_000);
         let reference = setup.trajectory.polyline(setup.duration, n_path);
         static_scene::log_reference(&stream, &reference, ground)?;
-        static_scene::log_ground(&stream, ground, &reference, setup.start)?;
+        self::ground::log_ground(&stream, ground, &reference, setup.start)?;
         let body_entities = static_scene::log_robot(&stream, model)?;
         static_scene::log_close_up_frame(&stream, model, &body_entities[CHASSIS])?;
         let ghost = if setup.analytic {
