@@ -12,7 +12,7 @@ mod range;
 mod table;
 
 pub use range::{LARGEST, LARGEST_ON_LOG, SMALLEST_ON_LOG};
-pub use table::{plot_table, plot_table_to_output_file};
+pub use table::{NoColumn, plot_table, plot_table_to_output_file};
 
 use range::{axis_range, bounds, plottable, why_not_plottable};
 

@@ -125,3 +125,37 @@ impl Summary {
         Ok(())
     }
 }
+
+/// A length (m) for a person to read, in a unit that fits it: `1.542 m`, `12.3 mm`, `4.2 µm`,
+/// four significant figures at most (a small robot's RMSE read `0.0000 m` at a fixed m).
+pub fn length(metres: f64) -> String {
+    if !metres.is_finite() {
+        return format!("{metres} m");
+    }
+    let (value, unit) = match metres.abs() {
+        a if a >= 1.0 || a == 0.0 => (metres, "m"),
+        a if a >= 1e-3 => (metres * 1e3, "mm"),
+        _ => (metres * 1e6, "µm"),
+    };
+    let decimals = match value.abs() {
+        a if a >= 100.0 => 1,
+        a if a >= 10.0 => 2,
+        _ => 3,
+    };
+    format!("{value:.decimals$} {unit}")
+}
+
+#[cfg(test)]
+mod length_tests {
+    use super::length;
+
+    #[test]
+    fn a_length_reads_in_a_unit_that_fits_it() {
+        assert_eq!(length(1.542442979), "1.542 m");
+        assert_eq!(length(123.456), "123.5 m");
+        assert_eq!(length(0.0123456), "12.35 mm");
+        assert_eq!(length(0.00000421), "4.210 µm");
+        assert_eq!(length(0.0), "0.000 m");
+        assert_eq!(length(f64::NAN), "NaN m");
+    }
+}

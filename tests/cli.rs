@@ -333,7 +333,8 @@ fn plot_draws_one_line_per_series_value() {
         svg.to_str().unwrap(),
     ]);
     let stderr = String::from_utf8_lossy(&bad.stderr);
-    assert_eq!(bad.status.code(), Some(1));
+    // A column the table does not have is bad input, as documented: exit 2.
+    assert_eq!(bad.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains("no column `nope`") && stderr.contains("t.csv"),
         "{stderr}"

@@ -234,3 +234,28 @@ fn plot_of_extreme_values_and_log_axes_ends_with_a_plot_or_an_error() {
         stderr(&result)
     );
 }
+
+/// The CSV's reference heading is wrapped as the measured one is, so the two plot without 2π
+/// jumps between them: over 8 s of a 1.5 rad/s turn (12 rad) both stay in (−π, π] and within
+/// a tenth of a radian of each other, modulo 2π.
+#[test]
+fn theta_ref_is_wrapped_as_theta_is() {
+    let scene = common::scene("scenes/tight_turn.toml", &[]);
+    let (report, _dir) = common::run_with_outputs(&scene, Default::default());
+    let table = common::CsvTable::read(report.csv_path.as_deref().expect("a CSV"));
+    let mut largest: f64 = 0.0;
+    for row in &table.rows {
+        let (reference, measured) = (
+            table.number(row, "theta_ref [rad]"),
+            table.number(row, "theta [rad]"),
+        );
+        // Without the wrap it reached 13.6 rad.
+        assert!(
+            reference.abs() <= std::f64::consts::PI,
+            "theta_ref {reference}"
+        );
+        let apart = twmr_sim::trajectory::wrap_angle(reference - measured).abs();
+        largest = largest.max(apart);
+    }
+    assert!(largest < 0.1, "{largest}");
+}

@@ -133,21 +133,32 @@ pub fn run(args: RunArgs, compare: bool) -> anyhow::Result<Exit> {
 fn print_report(report: &twmr_sim::runner::RunReport) {
     let s = &report.summary;
     let m = &s.metrics;
+    let length = twmr_sim::summary::length;
     eprintln!(
-        "{}: {} after {:.2} s simulated; RMSE {:.4} m, max error {:.3} m, final error {:.4} m; slip time R/L {:.2}/{:.2} s",
+        "{}: {} after {:.2} s simulated; RMSE {}, max error {}, final error {}; slip time R/L {:.2}/{:.2} s",
         s.scene_name,
         s.status.name(),
         m.duration,
-        m.rmse_position,
-        m.max_position_error,
-        m.final_position_error,
+        length(m.rmse_position),
+        length(m.max_position_error),
+        length(m.final_position_error),
         m.slip_time[0],
         m.slip_time[1],
     );
     if let Some((c, _)) = &report.comparison {
+        let onsets = |o: &[Option<f64>; 2]| {
+            let one = |t: Option<f64>| t.map_or("none".to_string(), |t| format!("{t:.3} s"));
+            format!("R {}, L {}", one(o[0]), one(o[1]))
+        };
+        let divergence: Vec<String> = (c.twin_divergence.iter())
+            .map(|(t, d)| format!("{} at {t:.1} s", twmr_sim::summary::length(*d)))
+            .collect();
         eprintln!(
-            "analytic vs physics: slip onset physics {:?} s, slip model {:?} s, paper criterion {:?} s; twin divergence (t, m) {:?}",
-            c.onset_physics, c.onset_predict, c.onset_paper, c.twin_divergence
+            "analytic vs physics: slip onset physics {}, slip model {}, paper criterion {}; twin apart {}",
+            onsets(&c.onset_physics),
+            onsets(&c.onset_predict),
+            onsets(&c.onset_paper),
+            divergence.join(", ")
         );
         for note in &c.assumptions_broken {
             eprintln!("note: {note}");
@@ -250,7 +261,9 @@ pub fn plot(args: PlotArgs) -> anyhow::Result<Exit> {
     };
     // A table that cannot be read as one (a device, too large, not text) is bad input.
     twmr_sim::plot::plot_table_to_output_file(&args.table, &spec, &args.out).map_err(|e| {
-        if e.downcast_ref::<twmr_sim::input::InputError>().is_some() {
+        if e.downcast_ref::<twmr_sim::input::InputError>().is_some()
+            || e.downcast_ref::<twmr_sim::plot::NoColumn>().is_some()
+        {
             BadInput(e).into()
         } else {
             e

@@ -9,19 +9,25 @@ use super::range::plottable;
 use super::{LinePlot, PlotFormat, PlotSpec, Series};
 use crate::input::{TABLE_LIMIT, read_bytes, shorten};
 
+/// A column asked for that the table does not have: bad input, not a failure to plot.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct NoColumn(String);
+
 /// The index of column `name` in `header`: an exact match, or the header's name before its
 /// ` [unit]`.
 fn column(header: &csv::StringRecord, name: &str, file: &Path) -> anyhow::Result<usize> {
     header
         .iter()
         .position(|h| h == name || h.split(" [").next() == Some(name))
-        .with_context(|| {
-            format!(
+        .ok_or_else(|| {
+            NoColumn(format!(
                 "{}: no column `{}`; columns: {}",
                 file.display(),
                 shorten(name, 80),
                 shorten(&header.iter().collect::<Vec<_>>().join(", "), 600)
-            )
+            ))
+            .into()
         })
 }
 

@@ -13,8 +13,8 @@ pub(super) const ROBOT: &[Spec] = {
             "theta_ref",
             "rad",
             None,
-            "reference heading",
-            R(|s| s.reference.theta),
+            "reference heading, wrapped to (−π, π] as theta is",
+            R(|s| crate::trajectory::wrap_angle(s.reference.theta)),
         ),
         (
             "v_ref",
