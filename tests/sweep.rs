@@ -395,16 +395,23 @@ fn shards_merged_give_the_unsharded_table() {
         );
     }
     assert!(merged.join("slip_time_right_vs_ground_mu.png").is_file());
-    // A missing shard: the merge says so and fails.
+    // A missing shard: the merge says so, fails and writes nothing.
+    let partial = dir.join("partial");
     let o = twmr(&[
         "sweep",
         "merge",
         &names[0],
         "--out",
-        merged.to_str().unwrap(),
+        partial.to_str().unwrap(),
     ]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 4 runs have results"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("2 of 4 runs have results"), "{stderr}");
+    assert!(stderr.contains("a shard missing?"), "{stderr}");
+    assert!(
+        !partial.join("table.csv").exists(),
+        "a table of half the sweep"
+    );
 }
 
 #[test]

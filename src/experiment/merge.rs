@@ -17,7 +17,8 @@ use crate::summary::Summary;
 /// scene, or which run's robot, differs); each run's result is taken from whichever folder
 /// recorded it for the plan's inputs (a done one before an interrupted or failed one), and the
 /// table, markdown table and plots are written to `out` (default: the first folder) as the
-/// unsharded sweep would write them. Returns the outcomes, the files written and the warnings.
+/// unsharded sweep would write them; if a run is in none of the folders (a shard missing),
+/// nothing. Returns the outcomes, the files written and the warnings.
 pub fn merge(
     dirs: &[PathBuf],
     out: Option<&Path>,
@@ -63,6 +64,24 @@ pub fn merge(
                 .unwrap_or(Outcome::NotStarted)
         })
         .collect();
+    // A run that no folder recorded is a shard missing: a table without it would pass for
+    // the sweep's, so nothing is written.
+    let missing: Vec<&str> = (plan.runs.iter().zip(&outcomes))
+        .filter(|(_, o)| matches!(o, Outcome::NotStarted))
+        .map(|(run, _)| run.name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        let shown: Vec<&str> = missing.iter().take(3).copied().collect();
+        let more = if missing.len() > 3 { ", …" } else { "" };
+        let warning = format!(
+            "{} of {} runs are in none of the folders (a shard missing?), e.g. {}{more}: \
+             wrote nothing",
+            missing.len(),
+            plan.runs.len(),
+            shown.join(", ")
+        );
+        return Ok((outcomes, Vec::new(), vec![warning]));
+    }
     let out = out.unwrap_or(first);
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let (written, warnings) = write_outputs(&plan, out, &outcomes, None)?;
