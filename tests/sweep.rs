@@ -444,3 +444,38 @@ fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
     let slip_time = common::csv_column(&table, "slip_time_right [s]");
     assert!(slip_time[0] > slip_time[1]);
 }
+
+/// Where stderr is not a terminal (a Slurm log) a sweep prints progress lines with the runs
+/// done, the rate and the ETA (every 30 s; every update at TWMR_PROGRESS_INTERVAL=0).
+#[test]
+fn a_sweep_logs_its_progress_where_nobody_watches() {
+    let dir = temp_dir("sweep-progress");
+    let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_twmr"));
+    command
+        .args([
+            "sweep",
+            "scenes/slip_step.toml",
+            "--vary",
+            "ground.mu=0.3,0.5,0.7",
+            "--set",
+            "duration=0.2",
+            "--jobs",
+            "1",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ])
+        .env("TWMR_PROGRESS_INTERVAL", "0");
+    let out = common::run_bounded(command, common::TWMR_LIMIT);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.contains("runs/s")).collect();
+    assert_eq!(lines.len(), 3, "{stderr}");
+    assert!(
+        lines[2].starts_with("slip_step: 3/3 runs done (100 %), ") && lines[2].contains("ETA 0 s"),
+        "{stderr}"
+    );
+    assert!(
+        lines[0].contains("1/3 runs done") && lines[0].contains("runs/s"),
+        "{stderr}"
+    );
+}

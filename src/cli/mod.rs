@@ -1,11 +1,11 @@
 //! The commands of `twmr`, each in its file, and what they share: the arguments written once
 //! (`--set`, `--out`, `--jobs`), the exit codes, bad input, and the progress bar.
 
+pub mod progress;
 pub mod run;
 pub mod sweep;
 pub mod tune;
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -132,16 +132,4 @@ pub fn parse_variations(scene: &Path, specs: &[String]) -> anyhow::Result<Vec<Va
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| anyhow::anyhow!("{}: {e}", scene.display())),
     )
-}
-
-/// A progress bar on stderr, drawn only on a terminal.
-pub fn progress_bar(len: usize, template: &str) -> indicatif::ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(len as u64);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
 }

@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{BadInput, Exit, SetArgs, input, parse_variations, progress_bar};
+use super::progress::ProgressDisplay;
+use super::{BadInput, Exit, SetArgs, input, parse_variations};
 use twmr_sim::experiment::{ExperimentSpec, Sweep};
 use twmr_sim::runner::{Progress, RunOptions, interrupt_on_ctrl_c, load_robot, run_scene};
 use twmr_sim::sample::Status;
@@ -101,9 +102,10 @@ pub fn run(args: RunArgs, compare: bool) -> anyhow::Result<Exit> {
         csv: !args.no_csv,
         law: None,
     };
-    let bar = progress_bar(
+    let bar = ProgressDisplay::new(
         scene.total_steps(),
-        "{prefix} [{bar:30}] {percent:>3}% t = {msg} ({eta} left)",
+        "{prefix} [{bar:30}] {percent:>3}% t = {msg} ({elapsed} elapsed, {eta} left)",
+        "steps",
     );
     bar.set_prefix(scene.name.clone());
     let report = run_scene(&scene, &model, &options, &interrupt, |p: Progress| {
@@ -225,7 +227,12 @@ pub fn bench(
         let out = csv.parent().unwrap_or(Path::new("."));
         let spec = ExperimentSpec::quick(scene, &set.overrides, variations);
         let plan = input(Sweep::plan(&spec, out))?;
-        let bar = progress_bar(plan.runs.len(), "bench [{bar:30}] {pos}/{len} runs");
+        let bar = ProgressDisplay::new(
+            plan.runs.len(),
+            "bench [{bar:30}] {pos}/{len} runs ({elapsed} elapsed, {eta} left)",
+            "runs",
+        );
+        bar.set_prefix("bench".into());
         let table =
             twmr_sim::bench::bench_table(&plan.runs, repeat, csv, |n| bar.set_position(n as u64))?;
         bar.finish_and_clear();

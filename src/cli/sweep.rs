@@ -5,7 +5,8 @@ use std::path::PathBuf;
 
 use clap::Subcommand;
 
-use super::{Exit, JobsArgs, OutArgs, SetArgs, bad_input, input, parse_variations, progress_bar};
+use super::progress::ProgressDisplay;
+use super::{Exit, JobsArgs, OutArgs, SetArgs, bad_input, input, parse_variations};
 use twmr_sim::experiment::{ExperimentSpec, Outcome, Shard, Sweep};
 use twmr_sim::runner::{RunOptions, interrupt_on_ctrl_c};
 use twmr_sim::sample::Status;
@@ -131,7 +132,11 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<Exit> {
         }
     }
     let interrupt = interrupt_on_ctrl_c()?;
-    let bar = progress_bar(mine, "{prefix} [{bar:30}] {pos}/{len} runs");
+    let bar = ProgressDisplay::new(
+        mine,
+        "{prefix} [{bar:30}] {pos}/{len} runs ({elapsed} elapsed, {eta} left)",
+        "runs",
+    );
     bar.set_prefix(sweep.plan.name.clone());
     eprintln!(
         "{mine} runs of {}{}",

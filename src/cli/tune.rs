@@ -4,7 +4,8 @@
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 
-use super::{Exit, JobsArgs, OutArgs, SetArgs, input, progress_bar};
+use super::progress::ProgressDisplay;
+use super::{Exit, JobsArgs, OutArgs, SetArgs, input};
 use twmr_sim::runner::interrupt_on_ctrl_c;
 use twmr_sim::tune::{Tune, TuneReport, TuneSpec};
 
@@ -64,9 +65,10 @@ pub fn tune(args: TuneArgs) -> anyhow::Result<Exit> {
         tune.spec.optimizer.method
     );
     let interrupt = interrupt_on_ctrl_c()?;
-    let bar = progress_bar(
+    let bar = ProgressDisplay::new(
         budget,
-        "{prefix} [{bar:30}] {pos}/{len} evaluations  {msg}  {elapsed}",
+        "{prefix} [{bar:30}] {pos}/{len} evaluations  {msg}  ({elapsed} elapsed, {eta} left)",
+        "evaluations",
     );
     bar.set_prefix(tune.spec.name.clone());
     let report = tune.run(jobs, args.force, &interrupt, |n, best| {
