@@ -45,6 +45,9 @@ pub struct Scene {
     pub name: String,
     /// Simulated duration (s).
     pub duration: f64,
+    /// The start-up transient (s) that `rmse_after_transient` leaves out; absent: 20 s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transient: Option<f64>,
     /// The robot and how its joints map to wheels and caster.
     #[serde(default)]
     pub robot: RobotSpec,
@@ -267,6 +270,9 @@ impl Scene {
                 ),
             ));
         }
+        if let Some(t) = self.transient {
+            param::non_negative("transient", t, "(s)").map_err(at)?;
+        }
         let tables: [(&str, Result<(), ParamError>); 11] = [
             ("ground", self.ground.validate()),
             ("robot", self.robot.validate()),
@@ -322,6 +328,11 @@ impl Scene {
     fn ground_contains_start(&self) -> bool {
         let h = self.ground.half_size;
         self.initial.x.abs() <= h && self.initial.y.abs() <= h
+    }
+
+    /// The start-up transient (s) that `rmse_after_transient` leaves out.
+    pub fn transient(&self) -> f64 {
+        self.transient.unwrap_or(crate::metrics::TRANSIENT)
     }
 
     /// Physics steps per control update.

@@ -87,7 +87,7 @@ impl Sim {
         let mut sim = Simulation::new(&scene, &model);
         let observation = observe(&mut sim);
         Ok(Sim {
-            metrics: Metrics::new(scene.physics.dt),
+            metrics: Metrics::of_scene(&scene),
             scene,
             model,
             sim,
@@ -141,7 +141,7 @@ impl Sim {
     pub fn reset(&mut self) -> &Observation {
         self.end_recording(Status::Interrupted);
         self.sim = Simulation::new(&self.scene, &self.model);
-        self.metrics = Metrics::new(self.scene.physics.dt);
+        self.metrics = Metrics::of_scene(&self.scene);
         self.last = None;
         self.observation = observe(&mut self.sim);
         &self.observation
@@ -274,9 +274,7 @@ impl SimBatch {
 
     fn start(&mut self) {
         let n = self.scenes.len();
-        self.metrics = (self.scenes.iter())
-            .map(|s| Metrics::new(s.physics.dt))
-            .collect();
+        self.metrics = (self.scenes.iter()).map(Metrics::of_scene).collect();
         self.last = vec![None; n];
         self.observations = (0..n)
             .map(|k| {
@@ -301,7 +299,7 @@ impl SimBatch {
     /// environment resets one episode); returns its observation.
     pub fn reset_run(&mut self, k: usize) -> &Observation {
         self.batch.restart(k, &self.scenes[k], &self.models[k]);
-        self.metrics[k] = Metrics::new(self.scenes[k].physics.dt);
+        self.metrics[k] = Metrics::of_scene(&self.scenes[k]);
         self.last[k] = None;
         let (measurement, reference) = self.batch.observe(k).expect("a restarted run goes on");
         self.observations[k] = Observation {

@@ -259,3 +259,24 @@ fn theta_ref_is_wrapped_as_theta_is() {
     }
     assert!(largest < 0.1, "{largest}");
 }
+
+/// `rmse_after_transient` leaves out the scene's `transient` (20 s unless it says): from 0 it
+/// is the whole run's RMSE, from 2 s of a 4 s run another figure, and a transient longer than
+/// the run leaves nothing (NaN).
+#[test]
+fn the_transient_of_rmse_after_transient_is_a_scene_key() {
+    let run = |transient: &str| {
+        let scene = common::scene("scenes/slip_step.toml", &["duration=4.0", transient]);
+        let (report, _dir) = common::run_with_outputs(&scene, Default::default());
+        report.summary.metrics
+    };
+    let whole = run("transient=0.0");
+    assert_eq!(whole.rmse_after_transient, whole.rmse_position);
+    let later = run("transient=2.0");
+    assert!(later.rmse_after_transient.is_finite());
+    assert!((later.rmse_after_transient - later.rmse_position).abs() > 1e-6);
+    assert!(
+        run("duration=4.0").rmse_after_transient.is_nan(),
+        "20 s of a 4 s run"
+    );
+}

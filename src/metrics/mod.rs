@@ -20,6 +20,9 @@ pub const TRANSIENT: f64 = 20.0;
 pub struct Metrics {
     #[serde(skip)]
     dt: f64,
+    /// The start-up transient that [`Self::rmse_after_transient`] leaves out (s).
+    #[serde(skip)]
+    transient: f64,
     #[serde(skip)]
     samples: usize,
     #[serde(skip)]
@@ -39,7 +42,8 @@ pub struct Metrics {
     /// √(mean over steps of e_x² + e_y²), world-frame position error of Q (m).
     #[serde(deserialize_with = "nullable::number")]
     pub rmse_position: f64,
-    /// The same after the start-up transient, over the steps from t = [`TRANSIENT`] on (m);
+    /// The same after the start-up transient, over the steps from t = `transient` on (the
+    /// scene key, [`TRANSIENT`] = 20 s unless it says) (m);
     /// NaN for a shorter run.
     #[serde(deserialize_with = "nullable::number")]
     pub rmse_after_transient: f64,
@@ -112,6 +116,7 @@ impl Metrics {
     pub fn new(dt: f64) -> Self {
         Metrics {
             dt,
+            transient: TRANSIENT,
             samples: 0,
             sum_sq: 0.0,
             samples_after_transient: 0,
@@ -143,6 +148,15 @@ impl Metrics {
         }
     }
 
+    /// Empty metrics of a run of `scene`: its step, and its start-up transient
+    /// ([`crate::scene::Scene::transient`], 20 s unless the scene says).
+    pub fn of_scene(scene: &crate::scene::Scene) -> Self {
+        Metrics {
+            transient: scene.transient(),
+            ..Metrics::new(scene.physics.dt)
+        }
+    }
+
     /// Adds one physics step. A sample whose state is not finite (the run diverged) is no
     /// figure of merit and is left out.
     pub fn add(&mut self, s: &Sample) {
@@ -159,7 +173,7 @@ impl Metrics {
         self.rmse_position = (self.sum_sq / n).sqrt();
         self.rmse_x = (self.sum_sq_x / n).sqrt();
         self.rmse_y = (self.sum_sq_y / n).sqrt();
-        if s.t >= TRANSIENT {
+        if s.t >= self.transient {
             self.samples_after_transient += 1;
             self.sum_sq_after_transient += e2;
             self.rmse_after_transient =

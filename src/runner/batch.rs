@@ -93,7 +93,7 @@ pub fn score_batch(
         }
     }
     let mut metrics: Vec<Metrics> = (runs.iter())
-        .map(|(scene, _)| Metrics::new(scene.physics.dt))
+        .map(|(scene, _)| Metrics::of_scene(scene))
         .collect();
     let statuses = batch.run(interrupt, |k, sample| {
         metrics[k].add(&sample);

@@ -241,7 +241,7 @@ pub fn score_scene_with(
     if let Some(law) = law {
         sim = sim.with_controller(law.make(scene, model));
     }
-    let mut metrics = Metrics::new(scene.physics.dt);
+    let mut metrics = Metrics::of_scene(scene);
     let status = sim.run(
         interrupt,
         |sample| -> Result<(), std::convert::Infallible> {

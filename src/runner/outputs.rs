@@ -179,7 +179,7 @@ impl SceneRun {
             paths,
             _name_held: name_held,
             recorders,
-            metrics: Metrics::new(scene.physics.dt),
+            metrics: Metrics::of_scene(scene),
             comparison: scene.analytic.enabled.then(|| {
                 SlipComparison::new(scene.physics.dt, &scene.physics.slip_criterion())
                     .on_ground(&scene.ground)
