@@ -446,9 +446,10 @@ fn a_compared_sweep_tables_the_analytic_against_physics_differences() {
 }
 
 /// Where stderr is not a terminal (a Slurm log) a sweep prints progress lines with the runs
-/// done, the rate and the ETA (every 30 s; every update at TWMR_PROGRESS_INTERVAL=0).
+/// done, the rate and the ETA (every 30 s; every update at TWMR_PROGRESS_INTERVAL=0); with
+/// `--no-csv` it writes no run's CSV, and its table and summaries as always.
 #[test]
-fn a_sweep_logs_its_progress_where_nobody_watches() {
+fn a_sweep_logs_its_progress_where_nobody_watches_and_can_skip_the_runs_csvs() {
     let dir = temp_dir("sweep-progress");
     let mut command = std::process::Command::new(env!("CARGO_BIN_EXE_twmr"));
     command
@@ -461,6 +462,7 @@ fn a_sweep_logs_its_progress_where_nobody_watches() {
             "duration=0.2",
             "--jobs",
             "1",
+            "--no-csv",
             "--out",
             dir.path().to_str().unwrap(),
         ])
@@ -478,4 +480,12 @@ fn a_sweep_logs_its_progress_where_nobody_watches() {
         lines[0].contains("1/3 runs done") && lines[0].contains("runs/s"),
         "{stderr}"
     );
+    let files = common::listing(&dir.path().join("slip_step.sweep"));
+    let csvs: Vec<&String> = files.iter().filter(|f| f.ends_with(".csv")).collect();
+    assert_eq!(csvs, ["table.csv"], "{files:?}");
+    let summaries = files
+        .iter()
+        .filter(|f| f.ends_with(".summary.json"))
+        .count();
+    assert_eq!(summaries, 3, "{files:?}");
 }

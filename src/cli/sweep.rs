@@ -45,6 +45,10 @@ pub struct SweepArgs {
     /// Also write each run's .rrd recording.
     #[arg(long)]
     pub rrd: bool,
+    /// Write no run's CSV (its summary, the table and the plots are written as always): the
+    /// README's experiments wrote 600 MB of them.
+    #[arg(long)]
+    pub no_csv: bool,
     /// Run the analytic slip models beside each run (as `compare`).
     #[arg(long)]
     pub compare: bool,
@@ -150,6 +154,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<Exit> {
     );
     let options = RunOptions {
         rrd: args.rrd,
+        csv: !args.no_csv,
         ..RunOptions::default()
     };
     let outcomes =
