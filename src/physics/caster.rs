@@ -289,17 +289,8 @@ impl World {
         };
         let force = self.ground_contact_force(caster.collider).0;
         // On a relief, along the ground's normal under the caster wheel (z on flat ground).
-        let normal = if self.on_relief {
-            let centre = self.physics.colliders[caster.collider].translation();
-            let (x, y) = self.friction_map.local(centre);
-            let terrain = self.friction_map.ground.terrain();
-            let n = terrain
-                .under(x, y)
-                .map_or(nalgebra::Vector3::z(), |p| p.normal);
-            force.dot(super::convert::to_vec3(&n))
-        } else {
-            force.z
-        };
+        let centre = self.physics.colliders[caster.collider].translation();
+        let normal = self.along_normal(force, self.ground_normal_under(centre));
         let normal = (normal as f64).max(0.0);
         let torque = caster.axle_friction + caster.rolling_resistance * normal * caster.radius;
         if let Some(joint) = self.physics.impulse_joints.get_mut(joint, false) {

@@ -11,11 +11,7 @@ impl World {
     pub(super) fn update_lateral_springs(&mut self) {
         for i in 0..2 {
             let force = self.ground_contact_force(self.wheels[i].collider).0;
-            let normal = if self.on_relief {
-                force.dot(self.ground_normal(i))
-            } else {
-                force.z
-            };
+            let normal = self.along_normal(force, self.ground_normal(i));
             let normal = (normal as f64).max(0.0);
             let (k, c) = lateral_spring(
                 self.lateral_stiffness_per_load,

@@ -109,14 +109,35 @@ impl World {
             }
         }
         let normal = weighted.try_normalize().or(deepest).unwrap_or_else(|| {
-            let c = self.physics.bodies[self.wheels[i].body].translation();
-            let (x, y) = self.friction_map.local(c);
-            let terrain = self.friction_map.ground.terrain();
-            terrain
-                .under(x, y)
-                .map_or(Vec3::Z, |p| super::convert::to_vec3(&p.normal))
+            self.ground_normal_under(self.physics.bodies[self.wheels[i].body].translation())
         });
         (normal, if depth.is_finite() { depth } else { 0.0 })
+    }
+
+    /// The terrain's normal under the world point `p` (z off the ground and on flat ground).
+    pub(super) fn ground_normal_under(&self, p: Vec3) -> Vec3 {
+        let (x, y) = self.friction_map.local(p);
+        let terrain = self.friction_map.ground.terrain();
+        match terrain.under(x, y) {
+            Some(g) if self.on_relief => super::convert::to_vec3(&g.normal),
+            _ => Vec3::Z,
+        }
+    }
+
+    /// The component of `v` along the ground's normal `n`: v·n on a relief, v_z on flat ground
+    /// (n = z there, and the arithmetic of before the relief, bit for bit).
+    pub(super) fn along_normal(&self, v: Vec3, n: Vec3) -> f32 {
+        if self.on_relief { v.dot(n) } else { v.z }
+    }
+
+    /// `v` in the ground's tangent plane of normal `n`: v − (v·n) n on a relief, (v_x, v_y, 0)
+    /// on flat ground.
+    pub(super) fn in_tangent_plane(&self, v: Vec3, n: Vec3) -> Vec3 {
+        if self.on_relief {
+            v - n * v.dot(n)
+        } else {
+            Vec3::new(v.x, v.y, 0.0)
+        }
     }
 
     /// The components of `force` along and across the ground of normal `n` in the frame of
@@ -182,11 +203,7 @@ impl World {
             let (force, touching) = self.ground_contact_force(w.collider);
             // Sliding friction the simulator applied itself (`physics.coulomb_sliding`).
             let force = force + self.applied_friction[i];
-            let normal_force = if self.on_relief {
-                force.dot(n)
-            } else {
-                force.z
-            };
+            let normal_force = self.along_normal(force, n);
             wheels[i] = WheelMeasurement {
                 spin_rate: spin,
                 ground_speed,
@@ -226,16 +243,8 @@ impl World {
         };
         let (along, across) = self.ground_frame(ground_up, heading);
         let plumb = -self.physics.gravity.normalize_or(-Vec3::Z);
-        let tilt_cos = if self.on_relief {
-            up.dot(ground_up)
-        } else {
-            up.z
-        };
-        let caster_normal = if self.on_relief {
-            caster_force.dot(ground_up)
-        } else {
-            caster_force.z
-        };
+        let tilt_cos = self.along_normal(up, ground_up);
+        let caster_normal = self.along_normal(caster_force, ground_up);
         Measurement {
             t: self.time(),
             x,
@@ -246,11 +255,7 @@ impl World {
             grade: (along.dot(plumb).clamp(-1.0, 1.0) as f64).asin(),
             v: v_q.dot(along) as f64,
             lateral: v_q.dot(across) as f64,
-            omega: if self.on_relief {
-                chassis_angvel.dot(ground_up) as f64
-            } else {
-                chassis_angvel.z as f64
-            },
+            omega: self.along_normal(chassis_angvel, ground_up) as f64,
             wheels,
             caster_normal_force: caster_normal as f64,
             caster_friction_long: caster_force.dot(along) as f64,

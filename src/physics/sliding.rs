@@ -32,19 +32,10 @@ impl World {
             let v = self.physics.bodies[body].velocity_at_point(contact);
             // In the ground's tangent plane at the contact (z = 0 on flat ground).
             let n = self.ground_normal(i);
-            let tangential = if self.on_relief {
-                v - n * v.dot(n)
-            } else {
-                Vec3::new(v.x, v.y, 0.0)
-            };
+            let tangential = self.in_tangent_plane(v, n);
             let speed = tangential.length();
             let normal = if speed as f64 > super::SLIDE_SPEED {
-                let force = self.ground_contact_force(collider).0;
-                if self.on_relief {
-                    force.dot(n)
-                } else {
-                    force.z
-                }
+                self.along_normal(self.ground_contact_force(collider).0, n)
             } else {
                 0.0
             };

@@ -30,19 +30,9 @@ impl World {
         } else {
             Vec3::Z
         };
-        let onto = |v: Vec3| {
-            if self.on_relief {
-                v - up * v.dot(up)
-            } else {
-                Vec3::new(v.x, v.y, 0.0)
-            }
-        };
+        let onto = |v: Vec3| self.in_tangent_plane(v, up);
         let now = onto(forward).normalize_or(Vec3::X);
-        let yaw_rate = if self.on_relief {
-            chassis_angvel.dot(up)
-        } else {
-            chassis_angvel.z
-        };
+        let yaw_rate = self.along_normal(chassis_angvel, up);
         let (sin, cos) = (yaw_rate * dt).sin_cos();
         let heading = now * cos + up.cross(now) * sin;
         let lateral = up.cross(heading);
@@ -70,12 +60,7 @@ impl World {
                 free_velocity: free,
                 reference_speed: law.reference_speed(rolling, ground_speed),
                 normal: if touching {
-                    (if self.on_relief {
-                        force.dot(up)
-                    } else {
-                        force.z
-                    } as f64)
-                        .max(0.0)
+                    (self.along_normal(force, up) as f64).max(0.0)
                 } else {
                     0.0
                 },

@@ -298,11 +298,12 @@ fn every(span: (usize, usize), stride: usize) -> Vec<usize> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::ground::{GroundSpec, PatchSpec, RampSpec};
 
-    fn ramp_ground(half_size: f64, cell_size: f64) -> Ground {
+    /// A 10° ramp from x = 0 to 3 m with a μ = 0.2 patch across its foot (the recording tests').
+    pub(in crate::record::rerun) fn ramp_ground(half_size: f64, cell_size: f64) -> Ground {
         let spec = GroundSpec {
             half_size,
             cell_size: Some(cell_size),

@@ -335,29 +335,8 @@ fn log_shape(
 
 #[cfg(test)]
 mod tests {
+    use super::super::ground::tests::ramp_ground;
     use super::*;
-    use crate::ground::{GroundSpec, PatchSpec, RampSpec};
-
-    fn ramp_ground(half_size: f64, cell_size: f64) -> Ground {
-        let spec = GroundSpec {
-            half_size,
-            cell_size: Some(cell_size),
-            patches: vec![PatchSpec {
-                min: [0.0, -2.0],
-                max: [0.6, 2.0],
-                mu: 0.2,
-                mu_kinetic: None,
-            }],
-            ramps: vec![RampSpec {
-                foot: 0.0,
-                length: 3.0,
-                grade_deg: 10.0,
-                heading_deg: 0.0,
-            }],
-            ..GroundSpec::default()
-        };
-        Ground::new(&spec, 9.81)
-    }
 
     #[test]
     fn the_ghost_stands_on_the_ground_heading_theta_from_above() {
