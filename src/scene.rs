@@ -127,6 +127,17 @@ impl Scene {
         }
         scene.resolve_robot_paths(true, true);
         scene.read_ground_files(true).map_err(on_its_line)?;
+        if let TrajectorySpec::Waypoints(w) = &scene.trajectory
+            && w.file.is_some()
+            && !w.points.is_empty()
+        {
+            return Err(on_its_line(SceneError::at(
+                path,
+                "trajectory.file",
+                "got both `points` and `file`, expected one of them",
+            )));
+        }
+        scene.read_trajectory_file().map_err(on_its_line)?;
         scene.validate(path).map_err(on_its_line)?;
         Ok(scene)
     }
@@ -168,6 +179,12 @@ impl Scene {
             map.grid.clone_from(&before.grid);
         }
         scene.read_ground_files(map_file)?;
+        if overrides.touches("trajectory.file")
+            && let TrajectorySpec::Waypoints(w) = &mut scene.trajectory
+        {
+            w.points.clear();
+        }
+        scene.read_trajectory_file()?;
         scene.validate(file)?;
         Ok(scene)
     }
@@ -232,6 +249,17 @@ impl Scene {
             let grid = crate::ground::HeightGrid::read(&map.file)
                 .map_err(|e| SceneError::at(&self.file, "ground.height_map.file", e))?;
             map.grid = Some(std::sync::Arc::new(grid));
+        }
+        Ok(())
+    }
+
+    /// Reads the points of a waypoints trajectory's file (relative to the scene file's folder)
+    /// unless they are read already.
+    fn read_trajectory_file(&mut self) -> Result<(), SceneError> {
+        let base = self.file.parent().unwrap_or(Path::new(".")).to_path_buf();
+        if let TrajectorySpec::Waypoints(w) = &mut self.trajectory {
+            w.read_file(&base)
+                .map_err(|e| SceneError::at(&self.file, "trajectory.file", e))?;
         }
         Ok(())
     }

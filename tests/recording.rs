@@ -51,8 +51,8 @@ fn recording_holds_scene_robot_and_time_series() {
     let samples = 101;
     for entity in [
         "/world/robot/base_link",
-        "/world/robot/wheel_left_link",
-        "/world/robot/wheel_right_link",
+        "/world/robot/base_link/wheel_left_link",
+        "/world/robot/base_link/wheel_right_link",
         "/world/contact_force/right",
         "/world/contact_force/left",
         "/plots/tracking_error/e_dist",
@@ -82,8 +82,9 @@ fn recording_holds_scene_robot_and_time_series() {
         "/world/ground",
         "/world/reference",
         "/world/robot/base_link/visual_0",
-        "/world/robot/wheel_left_link/visual_0",
-        "/world/robot/wheel_left_link/spoke",
+        "/world/robot/base_link/wheel_left_link/visual_0",
+        "/world/robot/base_link/wheel_left_link/spoke",
+        "/world/robot/base_link/caster_link",
     ] {
         assert_eq!(
             rows.get(entity).copied(),

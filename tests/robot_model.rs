@@ -413,9 +413,9 @@ fn mesh_visuals_resolve_through_package_dirs_and_are_recorded() {
             .expect("the recording decodes");
     let has_asset = stores.values().any(|store| {
         store.iter_physical_chunks().any(|c| {
-            c.entity_path()
-                .to_string()
-                .starts_with(&format!("/world/robot/{}/visual", model.bodies[0].name))
+            let entity = c.entity_path().to_string();
+            entity.starts_with(&format!("/world/robot/{}/", model.bodies[0].name))
+                && entity.contains("/visual_")
                 && c.component_descriptors()
                     .any(|d| d.to_string().contains("Asset3D"))
         })

@@ -23,12 +23,25 @@ pub fn action(kind: u8, a: f64, b: f64) -> PyResult<Action> {
     })
 }
 
-/// What a run wrote: its summary (JSON) and the paths of its CSV, recording and comparison.
-pub type Written = (String, Option<PathBuf>, Option<PathBuf>, Option<PathBuf>);
+/// What a run wrote: its summary (JSON) and the paths of its CSV, recording, comparison and
+/// ROS 2 bag.
+pub type Written = (
+    String,
+    Option<PathBuf>,
+    Option<PathBuf>,
+    Option<PathBuf>,
+    Option<PathBuf>,
+);
 
 /// [`Written`] of a run's report.
 pub fn written(report: twmr_sim::RunReport) -> Written {
     let summary = serde_json::to_string(&report.summary).unwrap_or_default();
     let compare = report.comparison.map(|(_, path)| path);
-    (summary, report.csv_path, report.rrd_path, compare)
+    (
+        summary,
+        report.csv_path,
+        report.rrd_path,
+        compare,
+        report.mcap_path,
+    )
 }

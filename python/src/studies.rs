@@ -86,7 +86,8 @@ impl Controller for PythonLaw {
 /// One scene run as `twmr run` runs it (`law`: a Python law in place of the built-in
 /// controller). Returns the summary (JSON) and the paths written.
 #[pyfunction]
-#[pyo3(signature = (scene, overrides, out, rrd, csv, law=None))]
+#[pyo3(signature = (scene, overrides, out, rrd, csv, law=None, mcap=false))]
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
     scene: PathBuf,
@@ -95,6 +96,7 @@ pub fn run(
     rrd: bool,
     csv: bool,
     law: Option<Py<PyAny>>,
+    mcap: bool,
 ) -> PyResult<Written> {
     let scene = load_scene(&scene, &overrides)?;
     let model = py.detach(|| load_robot(&scene)).map_err(error)?;
@@ -102,6 +104,7 @@ pub fn run(
         out_dir: out,
         rrd,
         csv,
+        mcap,
         ..RunOptions::default()
     };
     let interrupt = Arc::new(AtomicBool::new(false));

@@ -21,7 +21,8 @@ def run(
     rrd: bool,
     csv: bool,
     law: Optional[Callable[[List[float], float], Tuple[int, float, float]]] = None,
-) -> Tuple[str, Optional[str], Optional[str], Optional[str]]: ...
+    mcap: bool = False,
+) -> Tuple[str, Optional[str], Optional[str], Optional[str], Optional[str]]: ...
 def sweep(
     file: str,
     out: str,

@@ -59,7 +59,7 @@ class Sim:
         written = self._raw.finish()
         if written is None:
             return None
-        summary, csv_path, rrd_path, compare_path = written
+        summary, csv_path, rrd_path, compare_path, _ = written
         return {"summary": json.loads(summary), "csv": csv_path, "rrd": rrd_path, "compare": compare_path}
 
     def step(self, action: Action = None, n: int = 1) -> Observation:

@@ -58,6 +58,7 @@ class RunResult:
     rrd_path: Optional[Path]
     compare: Optional[Dict[str, Any]] = None
     compare_path: Optional[Path] = None
+    mcap_path: Optional[Path] = None
 
     def dataframe(self):
         """The CSV's columns as a pandas DataFrame (pandas must be installed)."""
@@ -74,12 +75,14 @@ def run(
     csv: bool = True,
     compare: bool = False,
     law: Optional[Law] = None,
+    mcap: bool = False,
 ) -> RunResult:
     """Runs ``scene`` (with ``set``: ``{"ground.mu": 0.2}`` or ``["ground.mu=0.2"]``) as
     ``twmr run`` does and returns its summary and CSV columns.
 
     ``out``: the folder of the run's files (``<scene>.csv``, ``.summary.json``, ``.rrd`` with
-    ``rrd=True``, ``.compare.json`` with ``compare=True``); ``None`` reads them from a
+    ``rrd=True``, ``.compare.json`` with ``compare=True``, the ROS 2 bag ``.mcap`` with
+    ``mcap=True``); ``None`` reads them from a
     temporary folder removed afterwards. ``law``: a Python law in place of the built-in
     controller (``law(observation, dt) -> twmr.Velocity(...)`` or another action), run by the
     same loop with the same outputs. Ctrl-C stops the run as it stops ``twmr run`` (its files
@@ -96,13 +99,13 @@ def run(
 
     if out is None:
         with tempfile.TemporaryDirectory(prefix="twmr-run-") as tmp:
-            return _run(scene, overrides, tmp, rrd, csv, native_law, keep_paths=False)
-    return _run(scene, overrides, out, rrd, csv, native_law, keep_paths=True)
+            return _run(scene, overrides, tmp, rrd, csv, native_law, mcap, keep_paths=False)
+    return _run(scene, overrides, out, rrd, csv, native_law, mcap, keep_paths=True)
 
 
-def _run(scene, overrides, out, rrd, csv, law, keep_paths) -> RunResult:
-    summary, csv_path, rrd_path, compare_path = _twmr.run(
-        os.fspath(scene), overrides, os.fspath(out), rrd, csv, law
+def _run(scene, overrides, out, rrd, csv, law, mcap, keep_paths) -> RunResult:
+    summary, csv_path, rrd_path, compare_path, mcap_path = _twmr.run(
+        os.fspath(scene), overrides, os.fspath(out), rrd, csv, law, mcap
     )
     columns, units = read_table(csv_path) if csv_path else ({}, {})
     compare = json.loads(Path(compare_path).read_text()) if compare_path else None
@@ -115,6 +118,7 @@ def _run(scene, overrides, out, rrd, csv, law, keep_paths) -> RunResult:
         rrd_path=path(rrd_path),
         compare=compare,
         compare_path=path(compare_path),
+        mcap_path=path(mcap_path),
     )
 
 

@@ -25,6 +25,10 @@ pub struct RunArgs {
     /// Write no .csv table.
     #[arg(long)]
     pub no_csv: bool,
+    /// Also write a ROS 2 bag (.mcap: /tf, /odom, /joint_states, /cmd_vel, contact wrenches,
+    /// wheel slip; docs/ros.md).
+    #[arg(long)]
+    pub mcap: bool,
     /// Stream the recording to a running Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy),
     /// besides the .rrd file unless --no-rrd.
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
@@ -100,6 +104,7 @@ pub fn run(args: RunArgs, compare: bool) -> anyhow::Result<Exit> {
         connect: args.connect,
         spawn: args.spawn,
         csv: !args.no_csv,
+        mcap: args.mcap,
         law: None,
     };
     let bar = ProgressDisplay::new(
@@ -166,7 +171,10 @@ fn print_report(report: &twmr_sim::runner::RunReport) {
             eprintln!("note: {note}");
         }
     }
-    for p in [&report.rrd_path, &report.csv_path].into_iter().flatten() {
+    for p in [&report.rrd_path, &report.csv_path, &report.mcap_path]
+        .into_iter()
+        .flatten()
+    {
         eprintln!("wrote {}", p.display());
     }
     if let Some((_, path)) = &report.comparison {

@@ -49,6 +49,9 @@ pub struct SweepArgs {
     /// README's experiments wrote 600 MB of them.
     #[arg(long)]
     pub no_csv: bool,
+    /// Also write each run's ROS 2 bag (.mcap; docs/ros.md).
+    #[arg(long)]
+    pub mcap: bool,
     /// Run the analytic slip models beside each run (as `compare`).
     #[arg(long)]
     pub compare: bool,
@@ -155,6 +158,7 @@ pub fn sweep(args: SweepArgs) -> anyhow::Result<Exit> {
     let options = RunOptions {
         rrd: args.rrd,
         csv: !args.no_csv,
+        mcap: args.mcap,
         ..RunOptions::default()
     };
     let outcomes =

@@ -51,6 +51,9 @@ pub fn robot_fingerprint(model: &RobotModel) -> String {
     m.urdf_path = PathBuf::new();
     // Warnings name files and fallbacks; what a fallback changes is in the shapes already.
     m.warnings.clear();
+    // The link tree repeats what the bodies hold (their links, shapes and poses): left out,
+    // so that fingerprints are those of the models that had none.
+    m.frames.clear();
     for body in &mut m.bodies {
         for visual in &mut body.visuals {
             if let VisualGeometry::Mesh(mesh) = &mut visual.geometry {

@@ -4,9 +4,11 @@
 pub mod columns;
 pub mod csv_log;
 pub mod rerun;
+pub mod ros_bag;
 
 pub use csv_log::CsvRecorder;
 pub use rerun::{RecordingSetup, RerunRecorder, RerunSinks, RrdTarget};
+pub use ros_bag::McapRecorder;
 
 use serde::{Deserialize, Serialize};
 

@@ -10,9 +10,11 @@ mod links;
 mod loads;
 mod mesh;
 mod model;
+mod names;
 mod resolve;
 mod spec;
 mod urdf;
+mod xacro;
 
 pub use caster::{
     AXLE_TILT_LIMIT_DEG, DEFAULT_ROLLING_RESISTANCE, DEFAULT_SWIVEL_DAMPING,
@@ -24,7 +26,8 @@ pub use links::VISUAL_MESH_BUDGET;
 pub use loads::{LoadModel, in_body_frame};
 pub use mesh::MeshFormat;
 pub use model::{
-    BodyModel, CHASSIS, CasterModel, ColliderModel, MeshFile, RobotModel, Shape, VisualGeometry,
-    VisualModel, WheelModel,
+    BodyModel, CHASSIS, CasterModel, ColliderModel, LinkFrame, MeshFile, RobotModel, Shape,
+    VisualGeometry, VisualModel, WheelModel,
 };
 pub use spec::{RobotSpec, WheelShape};
+pub use xacro::{EXPAND_TIMEOUT, XACRO_PROGRAM_VAR};

@@ -166,6 +166,50 @@ pub struct BodyModel {
     pub visuals: Vec<VisualModel>,
 }
 
+/// One URDF link as a frame of the robot (a node of its TF tree).
+#[derive(Debug, Clone)]
+pub struct LinkFrame {
+    /// The link's name.
+    pub link: String,
+    /// Its parent link and the joint between them; `None` for the root.
+    pub parent: Option<(String, String)>,
+    /// Index into [`RobotModel::bodies`] of the rigid body it is part of.
+    pub body: usize,
+    /// The link's frame in that body's frame.
+    pub pose_in_body: Isometry3<f64>,
+    /// The axis of the joint to its parent as the URDF gives it (in this link's frame), for a
+    /// joint that moves; zero for a fixed or frozen joint and the root.
+    pub axis: Vector3<f64>,
+}
+
+impl RobotModel {
+    /// The world pose of each of [`RobotModel::frames`], given the bodies' world poses.
+    pub fn frame_poses(&self, body_poses: &[Isometry3<f64>]) -> Vec<Isometry3<f64>> {
+        self.frames
+            .iter()
+            .map(|f| body_poses[f.body] * f.pose_in_body)
+            .collect()
+    }
+
+    /// Index in [`RobotModel::frames`] of each frame's parent (`None` for the root).
+    pub fn frame_parents(&self) -> Vec<Option<usize>> {
+        self.frames
+            .iter()
+            .map(|f| {
+                f.parent
+                    .as_ref()
+                    .and_then(|(p, _)| self.frames.iter().position(|g| &g.link == p))
+            })
+            .collect()
+    }
+
+    /// Whether frame `i` moves against its parent (its joint joins two rigid bodies).
+    pub fn frame_moves(&self, i: usize) -> bool {
+        let parents = self.frame_parents();
+        parents[i].is_some_and(|p| self.frames[p].body != self.frames[i].body)
+    }
+}
+
 /// A driven wheel.
 #[derive(Debug, Clone)]
 pub struct WheelModel {
@@ -237,6 +281,8 @@ pub struct RobotModel {
     pub urdf_path: PathBuf,
     /// Rigid bodies; index 0 is the chassis.
     pub bodies: Vec<BodyModel>,
+    /// Every URDF link, root first and each after its parent: the robot's frame tree.
+    pub frames: Vec<LinkFrame>,
     /// `[right, left]`.
     pub wheels: [WheelModel; 2],
     /// The caster.

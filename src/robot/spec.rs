@@ -1,6 +1,7 @@
 //! The scene's `[robot]` table: which URDF, which of its joints and links play which role, and
 //! how its wheels and caster touch the ground.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -46,6 +47,10 @@ pub struct RobotSpec {
     /// Rolling-resistance coefficient c_rr of a swivel caster's wheel: a torque c_rr N r against
     /// its spin (N its load, r its radius), i.e. a drag c_rr N at the contact.
     pub caster_rolling_resistance: f64,
+    /// Arguments of a xacro `urdf` (`NAME:=VALUE` on xacro's command line), e.g.
+    /// `{ namespace = "" }`; left out of the serialised scene when empty.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub xacro_args: BTreeMap<String, String>,
 }
 
 impl Default for RobotSpec {
@@ -63,6 +68,7 @@ impl Default for RobotSpec {
             caster_swivel_damping: None,
             caster_swivel_friction: None,
             caster_rolling_resistance: super::caster::DEFAULT_ROLLING_RESISTANCE,
+            xacro_args: BTreeMap::new(),
         }
     }
 }
@@ -77,6 +83,19 @@ impl RobotSpec {
             param::positive("motor_no_load_speed", w, "(rad/s)")?;
         }
         param::non_negative("caster_friction", self.caster_friction, "(factor)")?;
+        if let Some(name) = self
+            .xacro_args
+            .keys()
+            .find(|k| !super::xacro::is_argument_name(k))
+        {
+            return Err(ParamError::new(
+                "xacro_args",
+                format!(
+                    "got an argument named {name:?}, expected a name of letters, digits and '_' \
+                     (not starting with a digit)"
+                ),
+            ));
+        }
         if let Some(c) = self.caster_swivel_damping {
             param::non_negative("caster_swivel_damping", c, "(N·m·s/rad)")?;
         }

@@ -16,7 +16,8 @@ use super::caster_chain::{self, CasterChain};
 use super::error::{RobotError, UrdfProblem};
 use super::links::{BodyBuilder, Meshes, pose, rgba, wheel_size};
 use super::resolve::MeshResolver;
-use super::{BodyModel, CHASSIS, CasterModel, RobotModel, RobotSpec, WheelModel};
+use super::{BodyModel, CHASSIS, CasterModel, LinkFrame, RobotModel, RobotSpec, WheelModel};
+use super::{names, xacro};
 use crate::measurement::Side;
 
 impl RobotModel {
@@ -26,7 +27,11 @@ impl RobotModel {
             path: urdf_path.to_path_buf(),
             problem: UrdfProblem::Read(message),
         };
-        let text = crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
+        let mut text =
+            crate::input::read_document(urdf_path).map_err(|e| read_error(e.to_string()))?;
+        if xacro::is_xacro(urdf_path, &text) {
+            text = xacro::expand(urdf_path, &spec.xacro_args).map_err(read_error)?;
+        }
         let depth = crate::input::xml_depth(&text);
         if depth > crate::input::MAX_XML_DEPTH {
             return Err(read_error(format!(
@@ -49,6 +54,7 @@ impl RobotModel {
             path: urdf_path.to_path_buf(),
             problem,
         };
+        let spec = &names::matched_to(spec, robot);
         let reader = UrdfReader::new(
             robot,
             spec,
@@ -65,7 +71,7 @@ impl RobotModel {
                 spec.caster_link
             ));
         }
-        let (bodies, wheel_bodies) = reader
+        let (bodies, frames, wheel_bodies) = reader
             .merge_bodies(root, &chain.joints(), &mut warnings)
             .map_err(error)?;
         let right = reader
@@ -88,6 +94,7 @@ impl RobotModel {
             name: robot.name.clone(),
             urdf_path: urdf_path.to_path_buf(),
             bodies,
+            frames,
             wheels: [right, left],
             caster,
             q_in_chassis,
@@ -277,9 +284,11 @@ impl<'a> UrdfReader<'a> {
         root: &'a str,
         caster_joints: &[&str],
         warnings: &mut Vec<String>,
-    ) -> Result<(Vec<BodyModel>, WheelBodies<'a>), UrdfProblem> {
+    ) -> Result<(Vec<BodyModel>, Vec<LinkFrame>, WheelBodies<'a>), UrdfProblem> {
         struct Pending<'a> {
             link: &'a str,
+            /// The parent link, the joint to it and that joint's axis.
+            parent: Option<(&'a str, &'a str, Vector3<f64>)>,
             body: usize,
             pose_in_body: Isometry3<f64>,
         }
@@ -287,10 +296,12 @@ impl<'a> UrdfReader<'a> {
         let mut bodies: Vec<BodyBuilder> = vec![BodyBuilder::new(root, Isometry3::identity())];
         let mut stack = vec![Pending {
             link: root,
+            parent: None,
             body: CHASSIS,
             pose_in_body: Isometry3::identity(),
         }];
         let mut wheel_bodies = WheelBodies::new();
+        let mut frames = Vec::new();
         let mut visited = HashSet::new();
         while let Some(p) = stack.pop() {
             // A tree (checked) has no loop; this guards the walk all the same.
@@ -304,6 +315,13 @@ impl<'a> UrdfReader<'a> {
                 .links
                 .get(p.link)
                 .ok_or_else(|| UrdfProblem::UnknownLink(p.link.to_string()))?;
+            frames.push(LinkFrame {
+                link: p.link.to_string(),
+                parent: p.parent.map(|(l, j, _)| (l.to_string(), j.to_string())),
+                axis: p.parent.map_or_else(Vector3::zeros, |(_, _, axis)| axis),
+                body: p.body,
+                pose_in_body: p.pose_in_body,
+            });
             bodies[p.body].add_link(
                 link,
                 &p.pose_in_body,
@@ -326,6 +344,7 @@ impl<'a> UrdfReader<'a> {
                     wheel_bodies.insert(joint.name.as_str(), index);
                     stack.push(Pending {
                         link: &joint.child.link,
+                        parent: Some((p.link, &joint.name, Vector3::from(joint.axis.xyz.0))),
                         body: index,
                         pose_in_body: Isometry3::identity(),
                     });
@@ -338,6 +357,7 @@ impl<'a> UrdfReader<'a> {
                     }
                     stack.push(Pending {
                         link: &joint.child.link,
+                        parent: Some((p.link, &joint.name, Vector3::zeros())),
                         body: p.body,
                         pose_in_body: p.pose_in_body * origin,
                     });
@@ -355,7 +375,7 @@ impl<'a> UrdfReader<'a> {
                 links: b.links.clone(),
             });
         }
-        Ok((bodies, wheel_bodies))
+        Ok((bodies, frames, wheel_bodies))
     }
 
     /// The wheel on `side`: its body, axis (signed to roll forward), radius, inertia, motor.

@@ -71,6 +71,8 @@ pub struct RunOptions {
     pub spawn: bool,
     /// Write `<scene>.csv`.
     pub csv: bool,
+    /// Write `<scene>.mcap`, a ROS 2 bag ([`crate::record::ros_bag`]).
+    pub mcap: bool,
     /// A control law of the user's in place of the built-in controller (`None`: built in).
     pub law: Option<LawFactory>,
 }
@@ -83,6 +85,7 @@ impl Default for RunOptions {
             connect: None,
             spawn: false,
             csv: true,
+            mcap: false,
             law: None,
         }
     }
@@ -111,6 +114,8 @@ pub struct RunReport {
     pub rrd_path: Option<PathBuf>,
     /// `<out>/<scene>.csv`, if written.
     pub csv_path: Option<PathBuf>,
+    /// `<out>/<scene>.mcap`, if written.
+    pub mcap_path: Option<PathBuf>,
     /// `<out>/<scene>.summary.json`; `None` when this run wrote nothing (its recording failed
     /// and an earlier run's outputs were kept).
     pub summary_path: Option<PathBuf>,
@@ -128,6 +133,8 @@ pub struct OutputPaths {
     pub rrd: PathBuf,
     /// `<scene>.csv`.
     pub csv: PathBuf,
+    /// `<scene>.mcap`.
+    pub mcap: PathBuf,
     /// `<scene>.summary.json`.
     pub summary: PathBuf,
     /// `<scene>.compare.json`.
@@ -141,6 +148,7 @@ impl OutputPaths {
         OutputPaths {
             rrd: file("rrd"),
             csv: file("csv"),
+            mcap: file("mcap"),
             summary: file("summary.json"),
             compare: file("compare.json"),
         }

@@ -7,7 +7,7 @@ use super::{OutputPaths, RunOptions, RunReport, recording_setup};
 use crate::ground::Ground;
 use crate::metrics::{Metrics, SlipComparison};
 use crate::output::{PartialFile, RunLock, commit_run, remove_dead_partials};
-use crate::record::{CsvRecorder, RerunRecorder, RerunSinks, RrdTarget};
+use crate::record::{CsvRecorder, McapRecorder, RerunRecorder, RerunSinks, RrdTarget};
 use crate::robot::RobotModel;
 use crate::sample::{Sample, Status};
 use crate::scene::Scene;
@@ -18,8 +18,10 @@ use crate::summary::Summary;
 pub(super) struct Recorders {
     rerun: Option<RerunRecorder>,
     csv: Option<CsvRecorder>,
+    mcap: Option<McapRecorder>,
     rrd_file: Option<PartialFile>,
     csv_file: Option<PartialFile>,
+    mcap_file: Option<PartialFile>,
     every: usize,
 }
 
@@ -40,6 +42,14 @@ impl Recorders {
             .csv
             .then(|| PartialFile::new(&paths.csv))
             .transpose()?;
+        let mcap_file = options
+            .mcap
+            .then(|| PartialFile::new(&paths.mcap))
+            .transpose()?;
+        let mcap = match &mcap_file {
+            Some(f) => Some(McapRecorder::create(f.partial(), f.path(), model)?),
+            None => None,
+        };
         let sinks = RerunSinks {
             file: rrd_file.as_ref().map(|f| RrdTarget {
                 write_to: f.partial().to_path_buf(),
@@ -70,8 +80,10 @@ impl Recorders {
         Ok(Recorders {
             rerun,
             csv,
+            mcap,
             rrd_file,
             csv_file,
+            mcap_file,
             every: scene.steps_per_record(),
         })
     }
@@ -88,6 +100,9 @@ impl Recorders {
             if let Some(c) = self.csv.as_mut() {
                 c.push(sample)?;
             }
+            if let Some(m) = self.mcap.as_mut() {
+                m.push(sample)?;
+            }
         }
         Ok(())
     }
@@ -99,14 +114,17 @@ impl Recorders {
     fn finish(self) -> anyhow::Result<Recorded> {
         let rerun_done = self.rerun.map(RerunRecorder::finish).transpose();
         let csv_done = self.csv.map(CsvRecorder::finish).transpose();
+        let mcap_done = self.mcap.map(McapRecorder::finish).transpose();
         let (rrd, warnings, rrd_error) = match rerun_done {
             Ok(warning) => (self.rrd_file, warning.flatten().into_iter().collect(), None),
             Err(e) => (None, Vec::new(), Some(format!("{e:#}"))),
         };
         csv_done?;
+        mcap_done?;
         Ok(Recorded {
             rrd,
             csv: self.csv_file,
+            mcap: self.mcap_file,
             warnings,
             rrd_error,
         })
@@ -117,6 +135,7 @@ impl Recorders {
 struct Recorded {
     rrd: Option<PartialFile>,
     csv: Option<PartialFile>,
+    mcap: Option<PartialFile>,
     warnings: Vec<String>,
     /// Why the recording could not be written.
     rrd_error: Option<String>,
@@ -250,14 +269,21 @@ fn commit_outputs(
             summary,
             rrd_path: None,
             csv_path: None,
+            mcap_path: None,
             summary_path: None,
             comparison: None,
             warnings: recorded.warnings.into_iter().chain([kept]).collect(),
         });
     }
-    let mut files: Vec<PartialFile> = recorded.rrd.into_iter().chain(recorded.csv).collect();
+    let mut files: Vec<PartialFile> = recorded
+        .rrd
+        .into_iter()
+        .chain(recorded.csv)
+        .chain(recorded.mcap)
+        .collect();
     let rrd_written = options.rrd && recorded.rrd_error.is_none();
     let csv_written = options.csv;
+    let mcap_written = options.mcap;
     if let Some(c) = &comparison {
         let file = PartialFile::new(&paths.compare)?;
         write_file(&file, serde_json::to_string_pretty(c)?)?;
@@ -265,13 +291,19 @@ fn commit_outputs(
     }
     let summary_file = PartialFile::new(&paths.summary)?;
     write_file(&summary_file, serde_json::to_string_pretty(&summary)?)?;
-    let stale = [paths.rrd.clone(), paths.csv.clone(), paths.compare.clone()];
+    let stale = [
+        paths.rrd.clone(),
+        paths.csv.clone(),
+        paths.mcap.clone(),
+        paths.compare.clone(),
+    ];
     let (_, summary_path) = commit_run(files, summary_file, &stale)?;
     Ok(RunReport {
         comparison: comparison.map(|c| (c, paths.compare.clone())),
         summary,
         rrd_path: rrd_written.then(|| paths.rrd.clone()),
         csv_path: csv_written.then(|| paths.csv.clone()),
+        mcap_path: mcap_written.then(|| paths.mcap.clone()),
         summary_path: Some(summary_path),
         warnings: recorded.warnings,
     })

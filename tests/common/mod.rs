@@ -273,3 +273,4 @@ pub fn csv_column(path: &Path, name: &str) -> Vec<f64> {
 pub fn csv_text_column(path: &Path, name: &str) -> Vec<String> {
     CsvTable::read(path).texts(name)
 }
+pub mod turtlebot;

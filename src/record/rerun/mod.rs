@@ -5,9 +5,11 @@
 //! per-sample `log` calls would cost more than the physics.
 
 mod ground;
+mod link_tree;
 mod sinks;
 mod static_scene;
 
+use link_tree::LinkTree;
 use sinks::{Layout, RrdFile, ViewerLink};
 pub use sinks::{RerunSinks, RrdTarget};
 
@@ -73,7 +75,7 @@ pub struct RerunRecorder {
     viewer: Option<ViewerLink>,
     columns: Vec<Column>,
     plotted: Vec<usize>,
-    body_entities: Vec<String>,
+    links: LinkTree,
     times: Vec<f64>,
     values: Vec<Vec<f64>>,
     translations: Vec<Vec<[f32; 3]>>,
@@ -98,7 +100,7 @@ impl RerunRecorder {
         ground: &Ground,
     ) -> anyhow::Result<Self> {
         let layout = Layout {
-            key: model.bodies[CHASSIS].name.clone(),
+            key: link_tree::chassis_entity(model).to_string(),
             make: static_scene::blueprint,
         };
         let (stream, rrd_file, viewer) = sinks.open(&setup.name, &layout)?;
@@ -107,8 +109,8 @@ impl RerunRecorder {
         let reference = setup.trajectory.polyline(setup.duration, n_path);
         static_scene::log_reference(&stream, &reference, ground)?;
         self::ground::log_ground(&stream, ground, &reference, setup.start)?;
-        let body_entities = static_scene::log_robot(&stream, model)?;
-        static_scene::log_close_up_frame(&stream, model, &body_entities[CHASSIS])?;
+        let links = LinkTree::log(&stream, model)?;
+        static_scene::log_close_up_frame(&stream, model, &links.body_entities[CHASSIS])?;
         let ghost = if setup.analytic {
             static_scene::log_ghost(&stream, model)?;
             Some(Ghost {
@@ -120,7 +122,7 @@ impl RerunRecorder {
         } else {
             None
         };
-        static_scene::log_spokes(&stream, model, &body_entities)?;
+        static_scene::log_spokes(&stream, model, &links.body_entities)?;
 
         let columns = columns_with(setup.analytic, setup.sensors);
         let plotted: Vec<usize> = columns
@@ -158,7 +160,7 @@ impl RerunRecorder {
             values: vec![Vec::new(); plotted.len()],
             plotted,
             columns,
-            body_entities,
+            links,
             times: Vec::new(),
             translations: vec![Vec::new(); bodies],
             rotations: vec![Vec::new(); bodies],
@@ -182,7 +184,8 @@ impl RerunRecorder {
         for (slot, &i) in self.values.iter_mut().zip(&self.plotted) {
             slot.push(self.columns[i].value(sample));
         }
-        for (b, pose) in body_poses.iter().enumerate() {
+        for b in 0..body_poses.len() {
+            let pose = self.links.body_pose(b, body_poses);
             self.translations[b].push(p3(&pose.translation.vector));
             self.rotations[b].push(quat(&pose.rotation));
         }
@@ -257,9 +260,9 @@ impl RerunRecorder {
                 rerun::Scalars::new(slot.drain(..)).columns_of_unit_batches()?,
             )?;
         }
-        for (b, entity) in self.body_entities.iter().enumerate() {
+        for (b, entity) in self.links.body_entities.iter().enumerate() {
             self.stream.send_columns(
-                entity.as_str(),
+                entity.clone(),
                 [time.clone()],
                 rerun::Transform3D::update_fields()
                     .with_many_translation(self.translations[b].drain(..))

@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rerun::blueprint::{
     Blueprint, ContainerLike, Grid, Horizontal, Spatial3DView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::{Color, RecordingStream};
+use rerun::{Color, EntityPath, EntityPathPart, RecordingStream};
 
 use super::TIMELINE;
 use crate::ground::{Ground, Terrain};
@@ -28,6 +28,7 @@ pub const PLOTS: [(&str, &str); 11] = [
 
 /// The default layout: the scene and a robot close-up on the left, the plots on the right.
 pub(super) fn blueprint(chassis_entity: &str) -> Blueprint {
+    // `chassis_entity`: the chassis link's entity path, as written (`/world/robot/base_link`).
     let plots: Vec<ContainerLike> = PLOTS
         .iter()
         .map(|(entity, title)| {
@@ -38,13 +39,13 @@ pub(super) fn blueprint(chassis_entity: &str) -> Blueprint {
         .collect();
     // Two 3D views: the whole scene, and one that rides with the chassis and shows only the
     // robot and its contact forces, so that it is framed at the robot's scale.
-    let chassis = format!("/world/robot/{chassis_entity}");
+    let chassis = chassis_entity;
     Blueprint::new(
         Horizontal::new([
             Vertical::new([
                 Spatial3DView::new("Scene").with_origin("/world").into(),
                 Spatial3DView::new("Robot (follows the chassis)")
-                    .with_origin(chassis.as_str())
+                    .with_origin(chassis)
                     .with_contents(["/world/robot/**", "/world/contact_force/**"])
                     .into(),
             ])
@@ -57,7 +58,7 @@ pub(super) fn blueprint(chassis_entity: &str) -> Blueprint {
     .with_time_panel(TimePanel::new().with_timeline(TIMELINE))
 }
 
-fn color(rgba: [f32; 4]) -> Color {
+pub(super) fn color(rgba: [f32; 4]) -> Color {
     let c = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
     Color::from_unmultiplied_rgba(c(rgba[0]), c(rgba[1]), c(rgba[2]), c(rgba[3]))
 }
@@ -77,35 +78,13 @@ pub(super) fn p3(v: &Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
-/// The robot's URDF visuals under `world/robot/<body>`; returns the body entities.
-pub(super) fn log_robot(
-    stream: &RecordingStream,
-    model: &RobotModel,
-) -> anyhow::Result<Vec<String>> {
-    let mut body_entities = Vec::new();
-    for body in &model.bodies {
-        let entity = format!("world/robot/{}", body.name);
-        for (k, visual) in body.visuals.iter().enumerate() {
-            log_visual(
-                stream,
-                &format!("{entity}/visual_{k}"),
-                &visual.geometry,
-                &visual.pose,
-                color(visual.rgba),
-            )?;
-        }
-        body_entities.push(entity);
-    }
-    Ok(body_entities)
-}
-
 /// An invisible box around the robot, twice its size, under the chassis: the close-up view frames
 /// its content, so that the robot sits in the middle with room for its contact-force arrows
 /// whatever its size.
 pub(super) fn log_close_up_frame(
     stream: &RecordingStream,
     model: &RobotModel,
-    chassis_entity: &str,
+    chassis_entity: &EntityPath,
 ) -> anyhow::Result<()> {
     let q = model.q_in_chassis;
     let reach = model
@@ -118,7 +97,9 @@ pub(super) fn log_close_up_frame(
         .fold(0.0, f64::max);
     let half = (2.0 * reach) as f32;
     stream.log_static(
-        format!("{chassis_entity}/close_up_frame"),
+        chassis_entity.join(&EntityPath::from(vec![EntityPathPart::new(
+            "close_up_frame",
+        )])),
         &rerun::Boxes3D::from_centers_and_half_sizes([p3(&q)], [[half, half, half / 2.0]])
             .with_colors([Color::from_unmultiplied_rgba(0, 0, 0, 0)])
             .with_fill_mode(rerun::FillMode::Solid),
@@ -135,7 +116,7 @@ pub(super) fn log_ghost(stream: &RecordingStream, model: &RobotModel) -> anyhow:
             rgba[3] = 0.3;
             log_visual(
                 stream,
-                &format!("world/twin/body_{b}_{k}"),
+                &EntityPath::from(format!("world/twin/body_{b}_{k}")),
                 &visual.geometry,
                 &(body.pose_in_chassis * visual.pose),
                 color(rgba),
@@ -149,7 +130,7 @@ pub(super) fn log_ghost(stream: &RecordingStream, model: &RobotModel) -> anyhow:
 pub(super) fn log_spokes(
     stream: &RecordingStream,
     model: &RobotModel,
-    body_entities: &[String],
+    body_entities: &[EntityPath],
 ) -> anyhow::Result<()> {
     for w in &model.wheels {
         let axis = w.drive_axis_in_body.into_inner();
@@ -171,7 +152,7 @@ pub(super) fn log_spokes(
             })
             .collect();
         stream.log_static(
-            format!("{}/spoke", body_entities[w.body]),
+            body_entities[w.body].join(&EntityPath::from(vec![EntityPathPart::new("spoke")])),
             &rerun::LineStrips3D::new(strips)
                 .with_radii([0.006])
                 .with_colors([Color::from_rgb(245, 245, 245)]),
@@ -239,9 +220,9 @@ pub(super) fn standing_on(n: &Vector3<f64>, theta: f64) -> UnitQuaternion<f64> {
 }
 
 /// A visual: a primitive, or a mesh file drawn as an `Asset3D` under its own transform.
-fn log_visual(
+pub(super) fn log_visual(
     stream: &RecordingStream,
-    entity: &str,
+    entity: &EntityPath,
     geometry: &VisualGeometry,
     pose: &Isometry3<f64>,
     color: Color,
@@ -250,7 +231,7 @@ fn log_visual(
         VisualGeometry::Shape(shape) => log_shape(stream, entity, shape, pose, color),
         VisualGeometry::Mesh(mesh) => {
             stream.log_static(
-                entity,
+                entity.clone(),
                 &rerun::Transform3D::from_translation_rotation_scale(
                     p3(&pose.translation.vector),
                     quat(&pose.rotation),
@@ -264,7 +245,7 @@ fn log_visual(
                 Some(rerun::components::MediaType::from(mesh.format.media_type())),
             )
             .with_albedo_factor(color.0);
-            stream.log_static(entity, &asset)?;
+            stream.log_static(entity.clone(), &asset)?;
             Ok(())
         }
     }
@@ -272,7 +253,7 @@ fn log_visual(
 
 fn log_shape(
     stream: &RecordingStream,
-    entity: &str,
+    entity: &EntityPath,
     shape: &Shape,
     pose: &Isometry3<f64>,
     color: Color,
@@ -281,7 +262,7 @@ fn log_shape(
     let q = quat(&pose.rotation);
     match *shape {
         Shape::ConvexHull { ref points } => stream.log_static(
-            entity,
+            entity.clone(),
             &rerun::Points3D::new(
                 points
                     .iter()
@@ -291,7 +272,7 @@ fn log_shape(
             .with_colors([color]),
         )?,
         Shape::Box { half_extents } => stream.log_static(
-            entity,
+            entity.clone(),
             &rerun::Boxes3D::from_half_sizes([p3(&half_extents)])
                 .with_centers([centre])
                 .with_quaternions([q])
@@ -299,7 +280,7 @@ fn log_shape(
                 .with_fill_mode(rerun::FillMode::Solid),
         )?,
         Shape::Sphere { radius } => stream.log_static(
-            entity,
+            entity.clone(),
             &rerun::Ellipsoids3D::from_centers_and_radii([centre], [radius as f32])
                 .with_colors([color])
                 .with_fill_mode(rerun::FillMode::Solid),
@@ -309,7 +290,7 @@ fn log_shape(
             radius,
             half_length,
         } => stream.log_static(
-            entity,
+            entity.clone(),
             &rerun::Cylinders3D::from_lengths_and_radii(
                 [2.0 * half_length as f32],
                 [radius as f32],
@@ -323,7 +304,7 @@ fn log_shape(
             radius,
             half_length,
         } => stream.log_static(
-            entity,
+            entity.clone(),
             &rerun::Capsules3D::from_lengths_and_radii([2.0 * half_length as f32], [radius as f32])
                 .with_translations([centre])
                 .with_quaternions([q])

@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::param::{self, ParamError};
 
+mod waypoints;
+pub use waypoints::{MAX_CONTROL_POINTS, WaypointSpline, WaypointsSpec};
+
 /// A reference trajectory with analytic derivatives (`[trajectory]` in a scene).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
@@ -59,6 +62,9 @@ pub enum TrajectorySpec {
         #[serde(default)]
         step_time: f64,
     },
+    /// Your own path: points, inline or from a CSV file, timed or timed by a speed profile,
+    /// smoothed by a quintic B-spline ([`waypoints`]).
+    Waypoints(WaypointsSpec),
 }
 
 impl TrajectorySpec {
@@ -148,6 +154,7 @@ impl TrajectorySpec {
                 }
                 non_negative("step_time", *step_time, "(s)")?;
             }
+            TrajectorySpec::Waypoints(w) => w.validate()?,
         }
         Ok(())
     }
@@ -176,6 +183,8 @@ pub struct Reference {
 #[derive(Debug, Clone)]
 pub struct Trajectory {
     spec: TrajectorySpec,
+    /// The smoothed path of `waypoints`, made once.
+    spline: Option<std::sync::Arc<WaypointSpline>>,
 }
 
 /// Position and its first three time derivatives, each (x, y).
@@ -184,7 +193,14 @@ type Jet = [[f64; 2]; 4];
 impl Trajectory {
     /// The trajectory of a scene.
     pub fn new(spec: &TrajectorySpec) -> Self {
-        Trajectory { spec: spec.clone() }
+        let spline = match spec {
+            TrajectorySpec::Waypoints(w) => Some(std::sync::Arc::new(WaypointSpline::new(w))),
+            _ => None,
+        };
+        Trajectory {
+            spec: spec.clone(),
+            spline,
+        }
     }
 
     fn jet(&self, t: f64) -> Jet {
@@ -262,6 +278,10 @@ impl Trajectory {
                     [0.0, 0.0],
                 ]
             }
+            TrajectorySpec::Waypoints(_) => self
+                .spline
+                .as_ref()
+                .map_or([[0.0; 2]; 4], |spline| spline.jet(t)),
         }
     }
 
@@ -272,7 +292,12 @@ impl Trajectory {
         let v = d1[0].hypot(d1[1]);
         let mut theta = d1[1].atan2(d1[0]);
         if let Some(prev) = previous_theta {
-            theta = prev + wrap_angle(theta - prev);
+            // At rest (the end of a path) the heading is held.
+            theta = if v > 1e-9 {
+                prev + wrap_angle(theta - prev)
+            } else {
+                prev
+            };
         }
         let (omega, v_dot, omega_dot) = if v > 1e-9 {
             let cross12 = d1[0] * d2[1] - d1[1] * d2[0];
