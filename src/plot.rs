@@ -8,10 +8,11 @@ use anyhow::Context;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::prelude::*;
 
+mod layout;
 mod range;
 mod table;
 
-pub use range::{LARGEST, LARGEST_ON_LOG, SMALLEST_ON_LOG};
+pub use range::{LARGEST, LARGEST_ON_LOG, SMALLEST_ON_LOG, log_ticks, tick_label};
 pub use table::{NoColumn, plot_table, plot_table_to_output_file};
 
 use range::{axis_range, bounds, plottable, why_not_plottable};
@@ -146,6 +147,9 @@ pub struct LinePlot<'a> {
     pub series: &'a [Series],
     /// Labelled points (label, x, y), e.g. other engines' figures.
     pub points: &'a [(String, f64, f64)],
+    /// Runs that did not complete (diverged, tipped over), drawn apart as crosses: their
+    /// figures are not those of the law's tracking.
+    pub failed: &'a [(f64, f64)],
 }
 
 impl LinePlot<'_> {
@@ -181,8 +185,12 @@ impl LinePlot<'_> {
                 ..s.clone()
             })
             .collect();
+        let failed: Vec<(f64, f64)> = (self.failed.iter().copied())
+            .filter(|p| plottable(p.0, log.0) && plottable(p.1, log.1))
+            .collect();
         let plot = LinePlot {
             series: &series,
+            failed: &failed,
             ..*self
         };
         render_plot!(out, format, (800, 500), |root, scale| plot
@@ -199,6 +207,7 @@ impl LinePlot<'_> {
         let all: Vec<(f64, f64)> = (self.series.iter())
             .flat_map(|s| s.points.iter().copied())
             .chain(self.points.iter().map(|p| (p.1, p.2)))
+            .chain(self.failed.iter().copied())
             .collect();
         anyhow::ensure!(!all.is_empty(), "nothing to plot for {}", pen.out.display());
         let (log_x, log_y) = self.log;
@@ -222,32 +231,46 @@ impl LinePlot<'_> {
         let error = pen.error::<DB>();
         root.fill(&WHITE).map_err(&error)?;
         let mut builder = ChartBuilder::on(&root);
+        // Room on the left for the widest tick label and the axis title beside it, on the
+        // right for the last x label's half.
         builder
             .caption(self.title, pen.font(17.0))
             .margin(pen.px(15.0))
+            .margin_right(pen.px(30.0))
             .x_label_area_size(pen.px(50.0))
-            .y_label_area_size(pen.px(85.0));
-        // One arm per pair of axis scales: the chart's coordinate type differs in each.
+            .y_label_area_size(pen.px(layout::label_area(&y, log_y)));
+        let corner = layout::legend_corner(self, &x, &y);
+        // One arm per pair of axis scales: the chart's coordinate type differs in each. Log
+        // axes take their ticks from `log_ticks`.
+        let log_scale =
+            |r: &std::ops::Range<f64>| r.clone().log_scale().with_key_points(log_ticks(r));
         match (log_x, log_y) {
             (true, true) => self.draw_on(
                 builder
-                    .build_cartesian_2d(x.log_scale(), y.log_scale())
+                    .build_cartesian_2d(log_scale(&x), log_scale(&y))
                     .map_err(&error)?,
                 pen,
+                corner,
             ),
             (true, false) => self.draw_on(
                 builder
-                    .build_cartesian_2d(x.log_scale(), y)
+                    .build_cartesian_2d(log_scale(&x), y)
                     .map_err(&error)?,
                 pen,
+                corner,
             ),
             (false, true) => self.draw_on(
                 builder
-                    .build_cartesian_2d(x, y.log_scale())
+                    .build_cartesian_2d(x, log_scale(&y))
                     .map_err(&error)?,
                 pen,
+                corner,
             ),
-            (false, false) => self.draw_on(builder.build_cartesian_2d(x, y).map_err(&error)?, pen),
+            (false, false) => self.draw_on(
+                builder.build_cartesian_2d(x, y).map_err(&error)?,
+                pen,
+                corner,
+            ),
         }?;
         root.present().map_err(&error)?;
         Ok(())
@@ -258,6 +281,7 @@ impl LinePlot<'_> {
         &self,
         mut chart: ChartContext<'a, DB, Cartesian2d<X, Y>>,
         pen: &Pen,
+        corner: SeriesLabelPosition,
     ) -> anyhow::Result<()>
     where
         DB: DrawingBackend + 'a,
@@ -271,14 +295,26 @@ impl LinePlot<'_> {
             .y_desc(self.y_label)
             .axis_desc_style(pen.font(15.0))
             .label_style(pen.font(12.0))
+            .x_label_formatter(&|v| tick_label(*v))
+            .y_label_formatter(&|v| tick_label(*v))
             .bold_line_style(BLACK.mix(0.15))
             .light_line_style(BLACK.mix(0.04))
             .draw()
             .map_err(&error)?;
-        let (marker, dot, width, dash) = (pen.px(3.0), pen.px(4.0), pen.px(2.0), pen.px(20.0));
+        let (dot, dash) = (pen.px(4.0), pen.px(20.0));
         let legend_x = pen.px(10.0) as i32;
+        // Series that share points would hide one another: each earlier one is drawn wider,
+        // so that it shows as a band around the later ones where they coincide.
+        let overlapping = layout::overlapping(self.series);
+        let n = self.series.len();
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
+            let wider = if overlapping {
+                (n - 1 - k).min(4) as f64
+            } else {
+                0.0
+            };
+            let (marker, width) = (pen.px(3.0 + wider), pen.px(2.0 + 1.5 * wider));
             let dots = chart
                 .draw_series((s.points.iter()).map(|p| Circle::new(*p, marker, color.filled())))
                 .map_err(&error)?;
@@ -315,9 +351,22 @@ impl LinePlot<'_> {
                 )))
                 .map_err(&error)?;
         }
-        if self.series.iter().any(|s| !s.label.is_empty()) {
+        if !self.failed.is_empty() {
+            let (cross, stroke) = (pen.px(6.0), pen.px(2.0));
+            chart
+                .draw_series(
+                    (self.failed.iter()).map(|p| Cross::new(*p, cross, BLACK.stroke_width(stroke))),
+                )
+                .map_err(&error)?
+                .label("did not complete (diverged, tipped over)")
+                .legend(move |(x, y)| {
+                    Cross::new((x + legend_x, y), cross, BLACK.stroke_width(stroke))
+                });
+        }
+        if self.series.iter().any(|s| !s.label.is_empty()) || !self.failed.is_empty() {
             chart
                 .configure_series_labels()
+                .position(corner)
                 .background_style(WHITE.mix(0.8))
                 .label_font(pen.font(13.0))
                 .legend_area_size(pen.px(30.0))

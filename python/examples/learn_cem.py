@@ -103,8 +103,8 @@ def compare(theta: np.ndarray, mus=(0.1, 0.2, 0.7)):
                 "mu": mu,
                 "learned_rmse": learned["rmse_position"],
                 "paper_rmse": paper["rmse_position"],
-                "learned_slip_time": sum(learned["slip_time"]),
-                "paper_slip_time": sum(paper["slip_time"]),
+                "learned_slip_time": sum(learned["slip_time"].values()),
+                "paper_slip_time": sum(paper["slip_time"].values()),
             }
         )
     return rows

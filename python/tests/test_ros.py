@@ -63,7 +63,9 @@ def test_the_bag_decodes_and_its_odometry_is_the_csv_pose(tmp_path):
     assert last["base_link"].header.frame_id == "odom"
     assert abs(last["base_link"].transform.translation.x - x[-1]) < 1e-12
     assert last["wheel_left_link"].header.frame_id == "base_link"
-    assert abs(last["wheel_left_link"].transform.translation.y - 0.1) < 1e-6
+    # Where the joint holds the wheel: 0.1 m to the left, to the joint's give in the solver
+    # (measured 0.34 mm along the axle after 5 s on the circle).
+    assert abs(last["wheel_left_link"].transform.translation.y - 0.1) < 1e-3
     static = {t.child_frame_id: t for t in bag["/tf_static"][0][1].transforms}
     caster = static["caster_link"].transform.translation
     assert static["caster_link"].header.frame_id == "base_link"

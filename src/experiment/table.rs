@@ -38,9 +38,13 @@ fn comparison_headers() -> Vec<String> {
 /// back from its `.compare.json` (null, no onset, as NaN).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ComparisonFigures {
+    #[serde(deserialize_with = "crate::metrics::per_wheel::deserialize")]
     rms_slip_difference_predict: [Option<f64>; 2],
+    #[serde(deserialize_with = "crate::metrics::per_wheel::deserialize")]
     rms_slip_difference_twin: [Option<f64>; 2],
+    #[serde(deserialize_with = "crate::metrics::per_wheel::deserialize")]
     onset_difference_predict: [Option<f64>; 2],
+    #[serde(deserialize_with = "crate::metrics::per_wheel::deserialize")]
     onset_difference_paper: [Option<f64>; 2],
 }
 

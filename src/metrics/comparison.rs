@@ -46,23 +46,32 @@ pub struct SlipComparison {
     /// Definition of measured slip.
     pub measured_slip: String,
     /// √mean |s_predicted − s_physics|² per wheel (m/s), slip velocity as (s_x, s_y).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub rms_slip_difference_predict: [f64; 2],
     /// √mean |s_twin − s_physics|² per wheel (m/s).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub rms_slip_difference_twin: [f64; 2],
     /// First time each wheel slips in the physics (s).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_physics: [Option<f64>; 2],
     /// First time each wheel's friction saturates in the physics, |F_t| ≥ 0.99 μ N (s): the loss
     /// of grip, which the speed threshold only sees once the slip has built up.
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_saturation: [Option<f64>; 2],
     /// First time the slip model (re-synchronised) predicts slip (s).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_predict: [Option<f64>; 2],
     /// First time the no-slip predictor (required traction > μ_s N) predicts slip (s).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_no_slip_margin: [Option<f64>; 2],
     /// First time the paper's criterion (|τ| > eq. 33–35) predicts slip (s).
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_paper: [Option<f64>; 2],
     /// Slip-model onset minus physics onset per wheel (s), when both slip.
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_difference_predict: [Option<f64>; 2],
     /// Paper-criterion onset minus physics onset per wheel (s), when both fire.
+    #[serde(serialize_with = "super::per_wheel::serialize")]
     pub onset_difference_paper: [Option<f64>; 2],
     /// Slip model (re-synchronised) vs physics.
     pub confusion_predict: Confusion,

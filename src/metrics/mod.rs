@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 mod comparison;
+pub mod per_wheel;
 
 pub use comparison::{Confusion, SlipComparison};
 
@@ -63,24 +64,39 @@ pub struct Metrics {
     #[serde(deserialize_with = "nullable::number")]
     pub final_heading_error: f64,
     /// Time each wheel spent slipping `[right, left]` (s).
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub slip_time: [f64; 2],
     /// max |κ| `[right, left]` while in contact.
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub max_slip_ratio: [f64; 2],
     /// max |slip velocity| `[right, left]` (m/s).
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub max_slip_speed: [f64; 2],
     /// Positive mechanical work of the motors, ∫ Σ max(τ_i γ̇_i, 0) dt (J).
     #[serde(deserialize_with = "nullable::number")]
     pub energy: f64,
     /// max |applied torque| `[right, left]` (N·m).
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub max_torque: [f64; 2],
     /// Total variation of the applied torque, Σ_k |τ_k − τ_(k−1)| over the steps
     /// `[right, left]` (N·m): how much the control signal moves (its continuity, the paper's
     /// sec. 6 second objective); a constant torque gives 0, chattering a large value.
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub torque_variation: [f64; 2],
     /// Mean sideslip of Q per unit centripetal acceleration, w/(u·ω), over the steps that turn
     /// (|u·ω| ≥ 0.05 m/s²) with no wheel slipping (s); null if there are none. Rigid rolling
@@ -92,10 +108,16 @@ pub struct Metrics {
     pub max_sideslip_speed: f64,
     /// Mean angle between each sliding wheel's friction force and −(its slip velocity)
     /// `[right, left]` (rad); null if the wheel never slides. Coulomb's law says 0.
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub friction_direction_error: [f64; 2],
     /// Largest such angle `[right, left]` (rad).
-    #[serde(deserialize_with = "nullable::pair")]
+    #[serde(
+        serialize_with = "per_wheel::serialize",
+        deserialize_with = "nullable::pair"
+    )]
     pub max_friction_direction_error: [f64; 2],
     /// Mean share of the total lateral friction force that the right wheel carries, over the
     /// steps with |ΣF_y| ≥ 1 N (null if none): the solver's pick of a statically
@@ -351,12 +373,12 @@ impl Metrics {
         for (name, v) in value.as_object().into_iter().flatten() {
             let unit = unit_of(name);
             match v {
-                serde_json::Value::Array(pair) => {
-                    for (side, v) in crate::measurement::Side::BOTH.iter().zip(pair) {
+                serde_json::Value::Object(pair) => {
+                    for side in crate::measurement::Side::BOTH {
                         out.push(MetricColumn {
                             name: format!("{name}_{}", side.name()),
                             unit,
-                            value: number(v),
+                            value: pair.get(side.name()).map_or(f64::NAN, number),
                         });
                     }
                 }
@@ -390,9 +412,9 @@ mod nullable {
         Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
     }
 
-    /// A per-wheel pair, each null as NaN.
+    /// A per-wheel pair ([`super::per_wheel`]), each null as NaN.
     pub fn pair<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
-        let pair = <[Option<f64>; 2]>::deserialize(d)?;
+        let pair: [Option<f64>; 2] = super::per_wheel::deserialize(d)?;
         Ok(pair.map(|v| v.unwrap_or(f64::NAN)))
     }
 }
@@ -448,6 +470,23 @@ mod tests {
         assert_eq!(
             back.columns().value_of("slip_time").map(f64::is_nan),
             Some(true)
+        );
+        // Per-wheel figures are labelled; a summary of before, with `[right, left]` arrays,
+        // reads the same (a sweep resuming over its runs).
+        let json = serde_json::to_value(&m).unwrap();
+        assert_eq!(json["slip_time"]["right"], 1.5);
+        assert!(json["slip_time"]["left"].is_null());
+        let mut old = json.clone();
+        for (_, v) in old.as_object_mut().unwrap() {
+            if let Some(pair) = v.as_object().filter(|o| o.contains_key("right")) {
+                *v = serde_json::json!([pair["right"], pair["left"]]);
+            }
+        }
+        let from_old: Metrics = serde_json::from_value(old).unwrap();
+        assert_eq!(from_old.slip_time[0], 1.5);
+        assert_eq!(
+            serde_json::to_value(&from_old).unwrap(),
+            serde_json::to_value(&back).unwrap()
         );
     }
 }

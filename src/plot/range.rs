@@ -83,6 +83,76 @@ pub fn axis_range(
     start..hi + pad
 }
 
+/// The ticks of a logarithmic axis over `range`: its powers of ten; where they are fewer than
+/// three, their 2× and 5× too; where still fewer, every multiple 1–9 of a power of ten in the
+/// range (plotters' own give none on an axis within a decade, 2..8 or 0.012..0.09).
+pub fn log_ticks(range: &Range<f64>) -> Vec<f64> {
+    let (lo, hi) = (range.start, range.end);
+    if !(lo > 0.0 && hi > lo && lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    let first = lo.log10().floor() as i32;
+    let last = hi.log10().ceil() as i32;
+    let within = |multiples: &[f64]| -> Vec<f64> {
+        (first..=last)
+            .flat_map(|e| multiples.iter().map(move |m| m * 10f64.powi(e)))
+            // Printed as the powers of ten they stand for (1e-5, not 1.0000000000000001e-5).
+            .map(tick_value)
+            .filter(|v| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12))
+            .collect()
+    };
+    // Long axes: every power of ten would crowd the axis; keep at most about ten of them.
+    if last - first > 12 {
+        let every = ((last - first) / 10).max(1);
+        return (first..=last)
+            .filter(|e| e % every == 0)
+            .map(|e| tick_value(10f64.powi(e)))
+            .filter(|v| *v >= lo && *v <= hi)
+            .collect();
+    }
+    for multiples in [
+        &[1.0][..],
+        &[1.0, 2.0, 5.0],
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    ] {
+        let ticks = within(multiples);
+        if ticks.len() >= 3 {
+            return ticks;
+        }
+    }
+    within(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+}
+
+/// `v` rounded to 12 significant digits: what a tick stands for, without the float noise of
+/// the arithmetic that made it (0.1 + 0.2 is 0.30000000000000004).
+fn tick_value(v: f64) -> f64 {
+    if v == 0.0 || !v.is_finite() {
+        return v;
+    }
+    format!("{v:.11e}").parse().unwrap_or(v)
+}
+
+/// A tick's label: its value to 12 significant digits, trailing zeros dropped; in scientific
+/// notation below 1e-4 and from 1e6 in magnitude (`2.5e-5`, `1e6`).
+pub fn tick_label(v: f64) -> String {
+    let v = tick_value(v);
+    if v == 0.0 {
+        return "0".into();
+    }
+    let magnitude = v.abs();
+    if !(1e-4..1e6).contains(&magnitude) {
+        let text = format!("{v:e}");
+        return text;
+    }
+    let decimals = (11 - magnitude.log10().floor() as i32).clamp(0, 15) as usize;
+    let text = format!("{v:.decimals$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,6 +169,35 @@ mod tests {
             let coord: RangedCoordf64 = range.into();
             coord.key_points(20usize).len()
         }
+    }
+
+    #[test]
+    fn log_axes_within_a_decade_get_ticks_and_labels_carry_no_float_noise() {
+        for range in [
+            2.0..8.0,
+            0.012..0.09,
+            0.1..1.0,
+            0.3..5.0,
+            1e-6..1e-3,
+            0.7..70.0,
+        ] {
+            let ticks = log_ticks(&range);
+            assert!(ticks.len() >= 3, "{range:?}: {ticks:?}");
+            assert!(ticks.iter().all(|t| range.contains(t) || *t == range.end));
+        }
+        assert_eq!(log_ticks(&(2.0..8.0)), [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+        assert_eq!(log_ticks(&(1e-6..1e-3)), [1e-6, 1e-5, 1e-4, 1e-3]);
+        assert!(log_ticks(&(1e-150..1e150)).len() <= 12);
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(3.0 * 0.1), "0.3");
+        assert_eq!(tick_label(1.0), "1");
+        assert_eq!(tick_label(-2.5), "-2.5");
+        assert_eq!(tick_label(0.00015), "0.00015");
+        assert_eq!(tick_label(2.5e-5), "2.5e-5");
+        assert_eq!(tick_label(1e-5 * 3.0), "3e-5");
+        assert_eq!(tick_label(1.0e6), "1e6");
+        assert_eq!(tick_label(123456.0), "123456");
+        assert_eq!(tick_label(0.0), "0");
     }
 
     #[test]

@@ -105,7 +105,9 @@ fn render_table(
         .iter()
         .map(|(c, v)| Ok((column(&header, c, table)?, v.as_str())))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    let status = header.iter().position(|h| h == "status");
     let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut failed = Vec::new();
     for (row, record) in reader.records().enumerate() {
         let record = record.with_context(|| format!("{}: row {}", table.display(), row + 2))?;
         if only.iter().any(|(i, v)| record.get(*i) != Some(*v)) {
@@ -119,6 +121,14 @@ fn render_table(
         // Missing, non-finite and out-of-range figures (a failed run's, a zero on a log axis)
         // are left out of the plot, as an empty cell is.
         if !(plottable(x, spec.log_x) && plottable(y, spec.log_y)) {
+            continue;
+        }
+        // A run that diverged or tipped over is drawn apart, not as a point of its line.
+        if status
+            .and_then(|i| record.get(i))
+            .is_some_and(|s| !s.is_empty() && s != "completed")
+        {
+            failed.push((x, y));
             continue;
         }
         let label = si
@@ -161,6 +171,54 @@ fn render_table(
         log: (spec.log_x, spec.log_y),
         series: &series,
         points: &spec.points,
+        failed: &failed,
     }
     .render(out, format)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn svg_of(rows: &str) -> String {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let table = dir.path().join("table.csv");
+        std::fs::write(
+            &table,
+            format!("ground.mu,rmse_position [m],status\n{rows}"),
+        )
+        .expect("write");
+        let spec = PlotSpec {
+            x: "ground.mu".into(),
+            y: "rmse_position".into(),
+            series: None,
+            log_x: false,
+            log_y: false,
+            abs_y: false,
+            title: String::new(),
+            points: Vec::new(),
+            only: Vec::new(),
+        };
+        let out = dir.path().join("plot.svg");
+        String::from_utf8(render_table(&table, &spec, &out, PlotFormat::Svg).expect("renders"))
+            .expect("utf-8")
+    }
+
+    #[test]
+    fn runs_that_did_not_complete_are_drawn_apart() {
+        let completed = svg_of("0.1,0.5,completed\n0.2,0.4,completed\n0.3,0.3,completed\n");
+        assert!(!completed.contains("did not complete"));
+        let one_diverged = svg_of("0.1,0.5,completed\n0.2,40.0,diverged\n0.3,0.3,completed\n");
+        assert!(one_diverged.contains("did not complete (diverged, tipped over)"));
+        // The line joins the completed runs only: its path has two points, not three.
+        let polyline = |svg: &str| {
+            svg.lines()
+                .filter(|l| l.contains("<polyline"))
+                .map(|l| l.matches(',').count())
+                .max()
+                .unwrap_or(0)
+        };
+        assert_eq!(polyline(&completed), 3);
+        assert_eq!(polyline(&one_diverged), 2);
+    }
 }

@@ -41,6 +41,7 @@ pub fn write_plots(
             log: (false, true),
             series: &lines,
             points: &[],
+            failed: &[],
         }
         .write(out)
     });
@@ -56,6 +57,7 @@ pub fn write_plots(
                 log: (true, true),
                 series: &[all.clone(), front.clone()],
                 points: &marks,
+                failed: &[],
             }
             .write(out)
         });
