@@ -137,7 +137,7 @@ impl Scene {
                 "got both `points` and `file`, expected one of them",
             )));
         }
-        scene.read_trajectory_file().map_err(on_its_line)?;
+        scene.read_trajectory_file(true).map_err(on_its_line)?;
         scene.validate(path).map_err(on_its_line)?;
         Ok(scene)
     }
@@ -179,12 +179,11 @@ impl Scene {
             map.grid.clone_from(&before.grid);
         }
         scene.read_ground_files(map_file)?;
-        if overrides.touches("trajectory.file")
-            && let TrajectorySpec::Waypoints(w) = &mut scene.trajectory
-        {
+        let path_file = overrides.touches("trajectory.file");
+        if path_file && let TrajectorySpec::Waypoints(w) = &mut scene.trajectory {
             w.points.clear();
         }
-        scene.read_trajectory_file()?;
+        scene.read_trajectory_file(path_file)?;
         scene.validate(file)?;
         Ok(scene)
     }
@@ -253,12 +252,12 @@ impl Scene {
         Ok(())
     }
 
-    /// Reads the points of a waypoints trajectory's file (relative to the scene file's folder)
-    /// unless they are read already.
-    fn read_trajectory_file(&mut self) -> Result<(), SceneError> {
+    /// Reads the points of a waypoints trajectory's file (its path, if `relative` and
+    /// relative as written, taken from the scene file's folder) unless they are read already.
+    fn read_trajectory_file(&mut self, relative: bool) -> Result<(), SceneError> {
         let base = self.file.parent().unwrap_or(Path::new(".")).to_path_buf();
         if let TrajectorySpec::Waypoints(w) = &mut self.trajectory {
-            w.read_file(&base)
+            w.read_file(relative.then_some(base.as_path()))
                 .map_err(|e| SceneError::at(&self.file, "trajectory.file", e))?;
         }
         Ok(())

@@ -50,6 +50,14 @@ mod tests {
         assert_eq!(serde_json::from_str::<Pair>(&text).expect("reads"), pair);
         let old: Pair = serde_json::from_str(r#"{"onset":[1.5,null]}"#).expect("reads");
         assert_eq!(old, pair);
-        assert!(serde_json::from_str::<Pair>(r#"{"onset":{"right":1.5}}"#).is_err());
+        // A figure of one wheel only is not a pair.
+        #[derive(serde::Deserialize, Debug)]
+        struct Figures {
+            #[serde(with = "super")]
+            #[allow(dead_code)]
+            slip_time: [f64; 2],
+        }
+        assert!(serde_json::from_str::<Figures>(r#"{"slip_time":{"right":1.5}}"#).is_err());
+        assert!(serde_json::from_str::<Figures>(r#"{"slip_time":[1.5]}"#).is_err());
     }
 }

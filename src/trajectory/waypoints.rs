@@ -148,12 +148,13 @@ impl WaypointsSpec {
         Ok(())
     }
 
-    /// Reads the points of `file` (resolved against `base` if relative) unless they are given.
-    pub fn read_file(&mut self, base: &Path) -> Result<(), String> {
+    /// Reads the points of `file` unless they are given; `base`: the folder a relative path
+    /// as written is resolved against (`None`: resolved already).
+    pub fn read_file(&mut self, base: Option<&Path>) -> Result<(), String> {
         let Some(file) = self.file.as_mut() else {
             return Ok(());
         };
-        if file.is_relative() {
+        if let Some(base) = base.filter(|_| file.is_relative()) {
             *file = base.join(&*file);
         }
         if self.points.is_empty() {
