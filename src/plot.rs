@@ -314,7 +314,7 @@ impl LinePlot<'_> {
             } else {
                 0.0
             };
-            let (marker, width) = (pen.px(3.0 + wider), pen.px(2.0 + 1.5 * wider));
+            let (marker, width) = (pen.px(3.0 + 0.8 * wider), pen.px(2.0 + 1.2 * wider));
             let dots = chart
                 .draw_series((s.points.iter()).map(|p| Circle::new(*p, marker, color.filled())))
                 .map_err(&error)?;

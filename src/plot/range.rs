@@ -84,7 +84,7 @@ pub fn axis_range(
 }
 
 /// The ticks of a logarithmic axis over `range`: its powers of ten; where they are fewer than
-/// three, their 2× and 5× too; where still fewer, every multiple 1–9 of a power of ten in the
+/// four, their 2× and 5× too; where those are fewer than three, every multiple 1–9 of a power of ten in the
 /// range (plotters' own give none on an axis within a decade, 2..8 or 0.012..0.09).
 pub fn log_ticks(range: &Range<f64>) -> Vec<f64> {
     let (lo, hi) = (range.start, range.end);
@@ -110,13 +110,13 @@ pub fn log_ticks(range: &Range<f64>) -> Vec<f64> {
             .filter(|v| *v >= lo && *v <= hi)
             .collect();
     }
-    for multiples in [
-        &[1.0][..],
-        &[1.0, 2.0, 5.0],
-        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    for (multiples, enough) in [
+        (&[1.0][..], 4),
+        (&[1.0, 2.0, 5.0], 3),
+        (&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], 3),
     ] {
         let ticks = within(multiples);
-        if ticks.len() >= 3 {
+        if ticks.len() >= enough {
             return ticks;
         }
     }
@@ -187,6 +187,10 @@ mod tests {
         }
         assert_eq!(log_ticks(&(2.0..8.0)), [2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
         assert_eq!(log_ticks(&(1e-6..1e-3)), [1e-6, 1e-5, 1e-4, 1e-3]);
+        assert_eq!(
+            log_ticks(&(0.09..11.0)),
+            [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0]
+        );
         assert!(log_ticks(&(1e-150..1e150)).len() <= 12);
         assert_eq!(tick_label(0.1 + 0.2), "0.3");
         assert_eq!(tick_label(3.0 * 0.1), "0.3");

@@ -51,7 +51,7 @@ fn scene_key_unit(key: &str) -> Option<&'static str> {
         "a_max" => "m/s²",
         "omega_max" | "omega" => "rad/s",
         "alpha_max" => "rad/s²",
-        "angle_deg" | "uphill_heading_deg" => "°",
+        "angle_deg" | "uphill_heading_deg" | "grade_deg" | "heading_deg" => "°",
         "radius" | "half_size" => "m",
         "rate" => "Hz",
         "gravity" => "m/s²",
