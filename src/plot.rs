@@ -188,9 +188,11 @@ impl LinePlot<'_> {
         let failed: Vec<(f64, f64)> = (self.failed.iter().copied())
             .filter(|p| plottable(p.0, log.0) && plottable(p.1, log.1))
             .collect();
+        let points = layout::merge_coinciding(self.points);
         let plot = LinePlot {
             series: &series,
             failed: &failed,
+            points: &points,
             ..*self
         };
         render_plot!(out, format, (800, 500), |root, scale| plot
@@ -477,6 +479,7 @@ fn draw_categories<DB: DrawingBackend>(
         .label_style(pen.font(12.0))
         .y_labels(n + 1)
         .y_label_formatter(&name)
+        .x_label_formatter(&|v| tick_label(*v))
         .bold_line_style(BLACK.mix(0.15))
         .light_line_style(BLACK.mix(0.04))
         .draw()
@@ -502,6 +505,7 @@ fn draw_categories<DB: DrawingBackend>(
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
         .label_font(pen.font(13.0))
+        .legend_area_size(pen.px(30.0))
         .border_style(BLACK)
         .draw()
         .map_err(&error)?;

@@ -88,6 +88,22 @@ pub(super) fn label_area(range: &Range<f64>, log: bool) -> f64 {
     (7.5 * widest as f64 + 45.0).clamp(70.0, 220.0)
 }
 
+/// Labelled points with one label per place: points at the same place share it
+/// (`default, tuned`), instead of two labels written over each other.
+pub(super) fn merge_coinciding(points: &[(String, f64, f64)]) -> Vec<(String, f64, f64)> {
+    let mut merged: Vec<(String, f64, f64)> = Vec::with_capacity(points.len());
+    for (label, x, y) in points {
+        match merged.iter_mut().find(|(_, mx, my)| mx == x && my == y) {
+            Some((shared, _, _)) => {
+                shared.push_str(", ");
+                shared.push_str(label);
+            }
+            None => merged.push((label.clone(), *x, *y)),
+        }
+    }
+    merged
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -135,6 +151,18 @@ mod tests {
             !matches!(corner, SeriesLabelPosition::UpperRight),
             "{corner:?}"
         );
+    }
+
+    #[test]
+    fn labelled_points_at_one_place_share_a_label() {
+        let points = [
+            ("default".to_string(), 0.006, 36.0),
+            ("tuned".to_string(), 0.006, 36.0),
+            ("mujoco".to_string(), 0.01, 40.0),
+        ];
+        let merged = merge_coinciding(&points);
+        assert_eq!(merged.len(), 2);
+        assert_eq!(merged[0].0, "default, tuned");
     }
 
     #[test]
