@@ -21,8 +21,11 @@ def read_bag(path):
 
     topics = {}
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        # Every chunk's and the data section's CRC checked, the summary and its index read.
+        reader = make_reader(f, validate_crcs=True, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics.message_count > 0
         for schema, channel, message, ros in reader.iter_decoded_messages():
             assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
             topics.setdefault(channel.topic, []).append((message.log_time, ros))

@@ -71,7 +71,7 @@ pub struct RunOptions {
     pub spawn: bool,
     /// Write `<scene>.csv`.
     pub csv: bool,
-    /// Write `<scene>.mcap`, a ROS 2 bag ([`crate::record::ros_bag`]).
+    /// Write `<scene>.mcap`, a ROS 2 bag (docs/ros.md).
     pub mcap: bool,
     /// A control law of the user's in place of the built-in controller (`None`: built in).
     pub law: Option<LawFactory>,

@@ -63,7 +63,7 @@ pub enum TrajectorySpec {
         step_time: f64,
     },
     /// Your own path: points, inline or from a CSV file, timed or timed by a speed profile,
-    /// smoothed by a quintic B-spline ([`waypoints`]).
+    /// smoothed by a quintic B-spline ([`WaypointSpline`]).
     Waypoints(WaypointsSpec),
 }
 
