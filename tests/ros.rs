@@ -176,6 +176,30 @@ fn a_run_writes_a_ros2_bag_of_every_sample() {
     assert!(again.mcap_path.is_none() && !bag.exists());
 }
 
+#[test]
+fn twmr_run_mcap_writes_the_bag_beside_the_csv() {
+    let dir = common::temp_dir("cli-mcap");
+    let out = common::twmr(&[
+        "run",
+        "scenes/circle.toml",
+        "--set",
+        "duration=1",
+        "--no-rrd",
+        "--mcap",
+        "--out",
+        &dir.display().to_string(),
+    ]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let bag = dir.join("circle.mcap");
+    assert!(
+        common::stderr(&out).contains(&format!("wrote {}", bag.display())),
+        "{}",
+        common::stderr(&out)
+    );
+    let topics = topics(&bag);
+    assert_eq!(topics.get("/odom").map(|t| t.0), Some(51), "{topics:?}");
+}
+
 /// A run of `scene` into `dir` without a bag.
 fn run_in(scene: &twmr_sim::scene::Scene, dir: &Path) -> twmr_sim::runner::RunReport {
     let options = RunOptions {
