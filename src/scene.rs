@@ -357,11 +357,6 @@ impl Scene {
         self.initial.x.abs() <= h && self.initial.y.abs() <= h
     }
 
-    /// The start-up transient (s) that `rmse_after_transient` leaves out.
-    pub fn transient(&self) -> f64 {
-        self.transient.unwrap_or(crate::metrics::TRANSIENT)
-    }
-
     /// Physics steps per control update.
     pub fn steps_per_control(&self) -> usize {
         if self.controller.rate <= 0.0 {

@@ -101,7 +101,7 @@ impl Summary {
                 rmse_position: "sqrt(mean over every physics step of (x_ref-x)^2 + (y_ref-y)^2), Q's world-frame position error, over the whole run (start-up transient included; see metrics.duration)".into(),
                 rmse_after_transient: format!(
                     "as rmse_position, over the physics steps from t = {} s on (null for a shorter run)",
-                    crate::metrics::TRANSIENT
+                    crate::metrics::transient_of(scene)
                 ),
                 slipping: scene.physics.slip_criterion().describe(),
                 energy: "positive mechanical work of both motors, integral of sum_i max(tau_i * spin_rate_i, 0) dt".into(),

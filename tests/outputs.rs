@@ -265,11 +265,12 @@ fn theta_ref_is_wrapped_as_theta_is() {
 /// the run leaves nothing (NaN).
 #[test]
 fn the_transient_of_rmse_after_transient_is_a_scene_key() {
-    let run = |transient: &str| {
+    let summary = |transient: &str| {
         let scene = common::scene("scenes/slip_step.toml", &["duration=4.0", transient]);
         let (report, _dir) = common::run_with_outputs(&scene, Default::default());
-        report.summary.metrics
+        report.summary
     };
+    let run = |transient: &str| summary(transient).metrics;
     let whole = run("transient=0.0");
     assert_eq!(whole.rmse_after_transient, whole.rmse_position);
     let later = run("transient=2.0");
@@ -279,4 +280,10 @@ fn the_transient_of_rmse_after_transient_is_a_scene_key() {
         run("duration=4.0").rmse_after_transient.is_nan(),
         "20 s of a 4 s run"
     );
+    // The summary's definition of the figure says which transient it left out.
+    let definitions = serde_json::to_value(&summary("transient=2.0").definitions).unwrap();
+    let said = definitions["rmse_after_transient"]
+        .as_str()
+        .unwrap_or_default();
+    assert!(said.contains("from t = 2 s on"), "{said}");
 }

@@ -15,6 +15,12 @@ use crate::sample::Sample;
 /// counts from here on.
 pub const TRANSIENT: f64 = 20.0;
 
+/// The start-up transient (s) that `rmse_after_transient` of a run of `scene` leaves out: its
+/// `transient` key, else [`TRANSIENT`].
+pub fn transient_of(scene: &crate::scene::Scene) -> f64 {
+    scene.transient.unwrap_or(TRANSIENT)
+}
+
 /// Running figures of merit. Serialised into the summary (non-finite figures as null) and read
 /// back from there (null as NaN); the running sums are not written.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -174,7 +180,7 @@ impl Metrics {
     /// ([`crate::scene::Scene::transient`], 20 s unless the scene says).
     pub fn of_scene(scene: &crate::scene::Scene) -> Self {
         Metrics {
-            transient: scene.transient(),
+            transient: transient_of(scene),
             ..Metrics::new(scene.physics.dt)
         }
     }
