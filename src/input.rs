@@ -103,6 +103,14 @@ pub fn read_document(path: &Path) -> Result<String, InputError> {
     read_text(path, DOCUMENT_LIMIT, "a document")
 }
 
+/// The index of the column `name` of a CSV `header`: a heading that is `name`, or `name`
+/// before its ` [unit]` (twmr's tables head their columns `x [m]`).
+pub fn column_index(header: &csv::StringRecord, name: &str) -> Option<usize> {
+    header
+        .iter()
+        .position(|h| h == name || h.split(" [").next() == Some(name))
+}
+
 /// What a non-regular file is, for an error.
 pub fn kind_of(file_type: &std::fs::FileType) -> &'static str {
     #[cfg(unix)]

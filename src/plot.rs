@@ -12,6 +12,7 @@ mod layout;
 mod range;
 mod table;
 
+pub use categories::category_plot;
 pub use range::{LARGEST, LARGEST_ON_LOG, SMALLEST_ON_LOG, log_ticks, tick_label};
 pub use table::{NoColumn, plot_table, plot_table_to_output_file};
 
@@ -110,6 +111,9 @@ macro_rules! render_plot {
         anyhow::Ok(bytes)
     }};
 }
+
+// After `render_plot!`, which it uses.
+mod categories;
 
 /// RGB `pixels` of a `w` × `h` image as PNG bytes.
 fn encode_png(out: &Path, w: u32, h: u32, pixels: Vec<u8>) -> anyhow::Result<Vec<u8>> {
@@ -360,7 +364,7 @@ impl LinePlot<'_> {
                     (self.failed.iter()).map(|p| Cross::new(*p, cross, BLACK.stroke_width(stroke))),
                 )
                 .map_err(&error)?
-                .label("did not complete (diverged, tipped over)")
+                .label("did not complete (diverged, tipped over, …)")
                 .legend(move |(x, y)| {
                     Cross::new((x + legend_x, y), cross, BLACK.stroke_width(stroke))
                 });
@@ -406,109 +410,4 @@ impl Pen<'_> {
     ) -> impl Fn(DrawingAreaErrorKind<DB::ErrorType>) -> anyhow::Error + '_ {
         |e| anyhow::anyhow!("cannot draw {}: {e:?}", self.out.display())
     }
-}
-
-/// A dot plot of one figure per category (the categories down the left, the figure along the
-/// bottom), one colour per series; each series' `points` are (category number from 1, value).
-/// SVG, or PNG if `out` ends in `.png`.
-pub fn category_plot(
-    out: &Path,
-    title: &str,
-    categories: &[String],
-    value_label: &str,
-    series: &[Series],
-) -> anyhow::Result<()> {
-    let height = 140 + 40 * categories.len() as u32;
-    let format = PlotFormat::of(out)?;
-    let bytes = render_plot!(out, format, (800, height), |root, scale| draw_categories(
-        root,
-        &Pen { scale, out },
-        title,
-        categories,
-        value_label,
-        series
-    ))?;
-    crate::output::write_atomically(out, bytes)?;
-    Ok(())
-}
-
-fn draw_categories<DB: DrawingBackend>(
-    root: DrawingArea<DB, plotters::coord::Shift>,
-    pen: &Pen,
-    title: &str,
-    categories: &[String],
-    value_label: &str,
-    series: &[Series],
-) -> anyhow::Result<()> {
-    let values: Vec<f64> = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|v| plottable(*v, false))
-        .collect();
-    anyhow::ensure!(
-        !values.is_empty(),
-        "nothing to plot for {}",
-        pen.out.display()
-    );
-    let (low, top) = bounds(values.iter().copied());
-    let low = low.min(0.0);
-    let x1 = axis_range((low, top), false, 1.0, 0.08, 0.0, true).end;
-    let n = categories.len();
-    let error = pen.error::<DB>();
-    root.fill(&WHITE).map_err(&error)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, pen.font(17.0))
-        .margin(pen.px(15.0))
-        .x_label_area_size(pen.px(50.0))
-        .y_label_area_size(pen.px(300.0))
-        .build_cartesian_2d(low..x1, 0.5..(n as f64 + 0.5))
-        .map_err(&error)?;
-    // Category k (from 1) is drawn at height n + 1 − k, so the first is on top.
-    let name = |y: &f64| {
-        let k = n as f64 + 1.0 - y;
-        if (k - k.round()).abs() < 1e-6 && k >= 1.0 && k <= n as f64 {
-            categories[k.round() as usize - 1].clone()
-        } else {
-            String::new()
-        }
-    };
-    chart
-        .configure_mesh()
-        .x_desc(value_label)
-        .axis_desc_style(pen.font(15.0))
-        .label_style(pen.font(12.0))
-        .y_labels(n + 1)
-        .y_label_formatter(&name)
-        .x_label_formatter(&|v| tick_label(*v))
-        .bold_line_style(BLACK.mix(0.15))
-        .light_line_style(BLACK.mix(0.04))
-        .draw()
-        .map_err(&error)?;
-    let (dot, legend_x) = (pen.px(5.0), pen.px(10.0) as i32);
-    for (k, s) in series.iter().enumerate() {
-        let color = PALETTE[k % PALETTE.len()];
-        let offset = (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 0.15;
-        chart
-            .draw_series(
-                s.points
-                    .iter()
-                    .filter(|p| plottable(p.1, false))
-                    .map(|&(c, v)| {
-                        Circle::new((v, n as f64 + 1.0 - c + offset), dot, color.filled())
-                    }),
-            )
-            .map_err(&error)?
-            .label(s.label.clone())
-            .legend(move |(x, y)| Circle::new((x + legend_x, y), dot, color.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .label_font(pen.font(13.0))
-        .legend_area_size(pen.px(30.0))
-        .border_style(BLACK)
-        .draw()
-        .map_err(&error)?;
-    root.present().map_err(&error)?;
-    Ok(())
 }

@@ -176,6 +176,55 @@ fn a_run_writes_a_ros2_bag_of_every_sample() {
     assert!(again.mcap_path.is_none() && !bag.exists());
 }
 
+/// `sensor_msgs/JointState` as the bag encodes it (CDR), for reading it back.
+#[derive(serde::Deserialize)]
+#[allow(dead_code)]
+struct JointState {
+    stamp: (i32, u32),
+    frame_id: String,
+    name: Vec<String>,
+    position: Vec<f64>,
+    velocity: Vec<f64>,
+    effort: Vec<f64>,
+}
+
+#[test]
+fn joint_angles_follow_a_wheel_that_turns_more_than_half_a_turn_between_samples() {
+    // At 2 Hz the wheels (15.7 rad/s on the circle) turn 7.9 rad from sample to sample.
+    let scene = common::scene(
+        "scenes/circle_on_path.toml",
+        &["duration=10", "record.rate=2.0"],
+    );
+    let options = RunOptions {
+        mcap: true,
+        rrd: false,
+        ..RunOptions::default()
+    };
+    let (report, _out) = common::run_with_outputs(&scene, options);
+    let bytes = std::fs::read(report.mcap_path.expect("a bag")).expect("read");
+    let last: JointState = mcap::MessageStream::new(&bytes)
+        .expect("an MCAP file")
+        .map(|m| m.expect("a message"))
+        .filter(|m| m.channel.topic == "/joint_states")
+        .map(|m| cdr::deserialize(&m.data).expect("a JointState"))
+        .last()
+        .expect("joint states");
+    let csv = report.csv_path.expect("csv");
+    let (t, spin) = (
+        common::csv_column(&csv, "t [s]"),
+        common::csv_column(&csv, "spin_rate_left [rad/s]"),
+    );
+    let integral: f64 = (1..t.len())
+        .map(|k| 0.5 * (spin[k] + spin[k - 1]) * (t[k] - t[k - 1]))
+        .sum();
+    assert!(integral > 150.0, "{integral}");
+    assert!(
+        (last.position[1] - integral).abs() < 0.01 * integral,
+        "joint angle {} against the spin rate's integral {integral}",
+        last.position[1]
+    );
+}
+
 #[test]
 fn twmr_run_mcap_writes_the_bag_beside_the_csv() {
     let dir = common::temp_dir("cli-mcap");
@@ -275,6 +324,24 @@ fn xacro_files_are_expanded_by_xacro_or_refused_with_a_hint() {
     );
     assert!(ok, "{text}");
     assert!(text.contains("robot `expanded_burger`: 3 bodies"), "{text}");
+    // A xacro that warns a lot (200 kB on stderr, past what is kept) still expands.
+    let noisy = dir.join("noisy_xacro");
+    std::fs::write(
+        &noisy,
+        format!(
+            "#!/bin/sh\nyes 'warning: deprecated' | head -c 200000 >&2 || exit 3\nexec {} \"$@\"\n",
+            program.display()
+        ),
+    )
+    .expect("write");
+    make_executable(&noisy);
+    let (ok, text) = check_xacro(
+        &dir,
+        &xacro_file,
+        &noisy,
+        "xacro_args = { namespace = \"\" }",
+    );
+    assert!(ok, "{}", &text[..text.len().min(400)]);
     // xacro failing: its first line of error.
     let failing = dir.join("failing_xacro");
     std::fs::write(

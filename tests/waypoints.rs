@@ -136,6 +136,23 @@ fn a_straight_run_is_reproduced_and_the_speed_profile_holds() {
     );
 }
 
+#[test]
+fn timed_points_count_from_the_first_points_time() {
+    // A path recorded from t = 30 s: at t = 0 the reference is on its first point, at speed.
+    let late = trajectory(&waypoints(
+        &[&[30.0, 1.0, 2.0], &[40.0, 6.0, 2.0]],
+        None,
+        None,
+    ));
+    let r = late.sample(0.0, None);
+    assert!(
+        (r.x - 1.0).abs() < 1e-12 && (r.y - 2.0).abs() < 1e-12,
+        "{r:?}"
+    );
+    assert!((r.v - 0.5).abs() < 1e-12, "{r:?}");
+    assert!((late.sample(4.0, None).x - 3.0).abs() < 1e-12);
+}
+
 fn scene_error(trajectory: &str) -> String {
     Scene::from_str_with_overrides(
         &format!("duration = 1.0\n[trajectory]\ntype = \"waypoints\"\n{trajectory}\n"),

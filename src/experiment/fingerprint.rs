@@ -72,7 +72,8 @@ pub fn robot_fingerprint(model: &RobotModel) -> String {
     Fnv128::default().add(format!("{m:?}").as_bytes()).hex()
 }
 
-/// The scene as JSON without the paths of its robot (`robot.urdf`, `robot.package_dirs`):
+/// The scene as JSON without the paths of its robot (`robot.urdf`, `robot.package_dirs`) and
+/// of a waypoints file (`trajectory.file`, whose points the scene holds):
 /// what the robot's files hold is in [`robot_fingerprint`], and where they are (how the path
 /// is spelled, from which folder the sweep was started) changes no result.
 pub fn scene_without_paths(scene: &serde_json::Value) -> serde_json::Value {
@@ -80,6 +81,10 @@ pub fn scene_without_paths(scene: &serde_json::Value) -> serde_json::Value {
     if let Some(robot) = scene.get_mut("robot").and_then(|r| r.as_object_mut()) {
         robot.remove("urdf");
         robot.remove("package_dirs");
+    }
+    // A waypoints file's points are in the scene; where the file was changes nothing.
+    if let Some(trajectory) = scene.get_mut("trajectory").and_then(|t| t.as_object_mut()) {
+        trajectory.remove("file");
     }
     scene
 }
@@ -194,6 +199,17 @@ pub fn describe_differences(before: &serde_json::Value, after: &serde_json::Valu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_waypoints_file_counts_by_its_points_not_its_path() {
+        let at = |file: &str| {
+            scene_without_paths(&serde_json::json!({
+                "trajectory": { "type": "waypoints", "points": [[0.0, 0.0], [1.0, 0.0]], "file": file }
+            }))
+        };
+        assert_eq!(at("/home/a/path.csv"), at("/scratch/b/path.csv"));
+        assert!(at("x.csv")["trajectory"]["points"].is_array());
+    }
 
     #[test]
     fn hashes_are_stable_and_differences_name_their_keys() {

@@ -1,7 +1,8 @@
 //! Per-wheel pairs in the JSON outputs, labelled: `{"right": …, "left": …}` (as
 //! `#[serde(with = "per_wheel")]` on a `[T; 2]` field in `[right, left]` order). Read back from
 //! that form or from the unlabelled `[right, left]` arrays that earlier summaries hold, so that
-//! a sweep resumes over them.
+//! a sweep resumes over them. A wheel left out is refused where a figure must have both
+//! (`[f64; 2]`), and reads as none where it may be absent (`[Option<f64>; 2]`, an onset).
 
 use serde::ser::SerializeStruct;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -17,7 +18,7 @@ pub fn serialize<S: Serializer, T: Serialize>(pair: &[T; 2], s: S) -> Result<S::
 /// Either form a summary has held.
 #[derive(Deserialize)]
 #[serde(untagged)]
-enum Written<T> {
+enum EitherForm<T> {
     Labelled { right: T, left: T },
     Array([T; 2]),
 }
@@ -26,9 +27,9 @@ enum Written<T> {
 pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
     d: D,
 ) -> Result<[T; 2], D::Error> {
-    Ok(match Written::deserialize(d)? {
-        Written::Labelled { right, left } => [right, left],
-        Written::Array(pair) => pair,
+    Ok(match EitherForm::deserialize(d)? {
+        EitherForm::Labelled { right, left } => [right, left],
+        EitherForm::Array(pair) => pair,
     })
 }
 

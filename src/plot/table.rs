@@ -17,18 +17,15 @@ pub struct NoColumn(String);
 /// The index of column `name` in `header`: an exact match, or the header's name before its
 /// ` [unit]`.
 fn column(header: &csv::StringRecord, name: &str, file: &Path) -> anyhow::Result<usize> {
-    header
-        .iter()
-        .position(|h| h == name || h.split(" [").next() == Some(name))
-        .ok_or_else(|| {
-            NoColumn(format!(
-                "{}: no column `{}`; columns: {}",
-                file.display(),
-                shorten(name, 80),
-                shorten(&header.iter().collect::<Vec<_>>().join(", "), 600)
-            ))
-            .into()
-        })
+    crate::input::column_index(header, name).ok_or_else(|| {
+        NoColumn(format!(
+            "{}: no column `{}`; columns: {}",
+            file.display(),
+            shorten(name, 80),
+            shorten(&header.iter().collect::<Vec<_>>().join(", "), 600)
+        ))
+        .into()
+    })
 }
 
 /// The header of column `index` (with its unit), for an axis label: a metric's header carries
@@ -209,7 +206,7 @@ mod tests {
         let completed = svg_of("0.1,0.5,completed\n0.2,0.4,completed\n0.3,0.3,completed\n");
         assert!(!completed.contains("did not complete"));
         let one_diverged = svg_of("0.1,0.5,completed\n0.2,40.0,diverged\n0.3,0.3,completed\n");
-        assert!(one_diverged.contains("did not complete (diverged, tipped over)"));
+        assert!(one_diverged.contains("did not complete (diverged, tipped over, …)"));
         // The line joins the completed runs only: its path has two points, not three.
         let polyline = |svg: &str| {
             svg.lines()

@@ -193,20 +193,17 @@ impl RobotModel {
 
     /// Index in [`RobotModel::frames`] of each frame's parent (`None` for the root).
     pub fn frame_parents(&self) -> Vec<Option<usize>> {
+        let index: std::collections::HashMap<&str, usize> = (self.frames.iter().enumerate())
+            .map(|(i, f)| (f.link.as_str(), i))
+            .collect();
         self.frames
             .iter()
             .map(|f| {
                 f.parent
                     .as_ref()
-                    .and_then(|(p, _)| self.frames.iter().position(|g| &g.link == p))
+                    .and_then(|(p, _)| index.get(p.as_str()).copied())
             })
             .collect()
-    }
-
-    /// Whether frame `i` moves against its parent (its joint joins two rigid bodies).
-    pub fn frame_moves(&self, i: usize) -> bool {
-        let parents = self.frame_parents();
-        parents[i].is_some_and(|p| self.frames[p].body != self.frames[i].body)
     }
 }
 

@@ -37,7 +37,11 @@ pub fn is_argument_name(name: &str) -> bool {
 pub(super) fn expand(path: &Path, args: &BTreeMap<String, String>) -> Result<String, String> {
     let program = std::env::var_os(XACRO_PROGRAM_VAR).unwrap_or_else(|| "xacro".into());
     let shown = path.display();
-    let mut child = Command::new(&program)
+    let mut command = Command::new(&program);
+    // Its own process group, so that a timeout ends a wrapper script and the xacro it runs.
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::process_group(&mut command, 0);
+    let mut child = command
         .arg(path)
         .args(args.iter().map(|(k, v)| format!("{k}:={v}")))
         .stdin(Stdio::null())
@@ -59,21 +63,23 @@ pub(super) fn expand(path: &Path, args: &BTreeMap<String, String>) -> Result<Str
                 )
             }
         })?;
-    // Both pipes are drained while the program runs, so that neither fills and stalls it.
-    let capped = |pipe: Option<Box<dyn Read + Send>>, limit: u64| {
+    // Both pipes are drained to their end while the program runs, so that neither fills and
+    // stalls it, and it never meets a closed pipe: what is past the cap is read and dropped.
+    let drain_keeping = |pipe: Option<Box<dyn Read + Send>>, limit: u64| {
         std::thread::spawn(move || {
-            let mut bytes = Vec::new();
-            if let Some(p) = pipe {
-                let _ = p.take(limit + 1).read_to_end(&mut bytes);
+            let mut kept = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = (&mut p).take(limit + 1).read_to_end(&mut kept);
+                let _ = std::io::copy(&mut p, &mut std::io::sink());
             }
-            bytes
+            kept
         })
     };
-    let stdout = capped(
+    let stdout = drain_keeping(
         child.stdout.take().map(|p| Box::new(p) as _),
         DOCUMENT_LIMIT,
     );
-    let stderr = capped(child.stderr.take().map(|p| Box::new(p) as _), 64 << 10);
+    let stderr = drain_keeping(child.stderr.take().map(|p| Box::new(p) as _), 64 << 10);
     let start = Instant::now();
     let status = loop {
         match child.try_wait() {
@@ -82,7 +88,7 @@ pub(super) fn expand(path: &Path, args: &BTreeMap<String, String>) -> Result<Str
                 std::thread::sleep(Duration::from_millis(10))
             }
             Ok(None) => {
-                let _ = child.kill();
+                kill_group(&mut child);
                 let _ = child.wait();
                 return Err(format!(
                     "xacro did not finish expanding it in {} s",
@@ -94,6 +100,11 @@ pub(super) fn expand(path: &Path, args: &BTreeMap<String, String>) -> Result<Str
     };
     let out = stdout.join().unwrap_or_default();
     let err = stderr.join().unwrap_or_default();
+    if out.len() as u64 > DOCUMENT_LIMIT {
+        return Err(format!(
+            "xacro expanded it to more than {DOCUMENT_LIMIT} bytes (the cap for a document)"
+        ));
+    }
     if !status.success() {
         let message = String::from_utf8_lossy(&err);
         let first = message
@@ -106,12 +117,19 @@ pub(super) fn expand(path: &Path, args: &BTreeMap<String, String>) -> Result<Str
             crate::input::shorten(first, 300)
         ));
     }
-    if out.len() as u64 > DOCUMENT_LIMIT {
-        return Err(format!(
-            "xacro expanded it to more than {DOCUMENT_LIMIT} bytes (the cap for a document)"
-        ));
-    }
     String::from_utf8(out).map_err(|_| "xacro expanded it to text that is not UTF-8".to_string())
+}
+
+/// Ends `child` and every process of its group (it leads its own).
+fn kill_group(child: &mut std::process::Child) {
+    #[cfg(unix)]
+    if let Ok(pid) = i32::try_from(child.id()) {
+        // SAFETY: kill(2) with a negative pid signals the process group; no memory is touched.
+        unsafe {
+            libc::kill(-pid, libc::SIGKILL);
+        }
+    }
+    let _ = child.kill();
 }
 
 #[cfg(test)]

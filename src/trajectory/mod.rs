@@ -292,7 +292,8 @@ impl Trajectory {
         let v = d1[0].hypot(d1[1]);
         let mut theta = d1[1].atan2(d1[0]);
         if let Some(prev) = previous_theta {
-            // At rest (the end of a path) the heading is held.
+            // At rest (the end of a path) the heading is held: below 1e-9 m/s the direction of
+            // ṗ is rounding noise.
             theta = if v > 1e-9 {
                 prev + wrap_angle(theta - prev)
             } else {

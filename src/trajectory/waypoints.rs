@@ -24,8 +24,8 @@ use crate::param::{self, ParamError};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaypointsSpec {
-    /// The points: `[x, y]` (m), timed by `speed`, or `[t, x, y]` (s, m) at their own times.
-    /// Read from `file` when the scene loads.
+    /// The points: `[x, y]` (m), timed by `speed`, or `[t, x, y]` (s, m) at their own times
+    /// (counted from the first point's). Read from `file` when the scene loads.
     #[serde(default)]
     pub points: Vec<Vec<f64>>,
     /// A CSV file of the points, relative to the scene file: a header naming columns `x` and
@@ -39,6 +39,8 @@ pub struct WaypointsSpec {
     pub speed: Option<f64>,
     /// Acceleration of the ramps from rest at the start and to rest at the end of untimed
     /// points (m/s²); absent: the path starts at `speed` and stops over the smoothing span.
+    /// The smoothed reference starts nearly at rest: at t = 0 its speed is (7/24)·accel·h
+    /// (the spline averages the ramp over its knots), 0 at the end.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub accel: Option<f64>,
     /// Knot interval h of the smoothing spline (s): corners are rounded over about 3h.
@@ -50,8 +52,9 @@ fn default_smoothing() -> f64 {
     0.5
 }
 
-/// Most control points of a waypoints spline (the path's duration over `smoothing`).
-pub const MAX_CONTROL_POINTS: f64 = 1e7;
+/// Most control points of a waypoints spline (the path's duration over `smoothing`): four
+/// vectors of them take 64 MB at the cap.
+pub const MAX_CONTROL_POINTS: f64 = 1e6;
 
 impl WaypointsSpec {
     /// Whether the points carry their times.
@@ -126,15 +129,6 @@ impl WaypointsSpec {
                 "got points that all coincide, expected a path of some length",
             ));
         }
-        if self.timed() && self.points[0][0] < 0.0 {
-            return Err(ParamError::new(
-                "points.0",
-                format!(
-                    "got t = {}, expected times from 0 s on",
-                    param::shown(self.points[0][0])
-                ),
-            ));
-        }
         if path.end / self.smoothing > MAX_CONTROL_POINTS {
             return Err(ParamError::new(
                 "smoothing",
@@ -177,8 +171,7 @@ fn read_points(path: &Path) -> Result<Vec<Vec<f64>>, String> {
         .headers()
         .map_err(|e| format!("{shown}: cannot read its header: {e}"))?
         .clone();
-    let bare = |h: &str| h.split(" [").next().unwrap_or(h).trim().to_string();
-    let column = |name: &str| header.iter().position(|h| bare(h) == name);
+    let column = |name: &str| crate::input::column_index(&header, name);
     let (Some(x), Some(y)) = (column("x"), column("y")) else {
         return Err(format!(
             "{shown}: got columns {}, expected a header with `x` and `y` (and `t` for timed points)",
@@ -227,7 +220,9 @@ impl TimedPath {
         let xy = |p: &Vec<f64>| [p[p.len() - 2], p[p.len() - 1]];
         let positions: Vec<[f64; 2]> = spec.points.iter().map(xy).collect();
         let Some(speed) = spec.speed else {
-            let stations: Vec<f64> = spec.points.iter().map(|p| p[0]).collect();
+            // Times from the first point's: a path recorded from t = 30 s starts at once.
+            let t0 = spec.points.first().map_or(0.0, |p| p[0]);
+            let stations: Vec<f64> = spec.points.iter().map(|p| p[0] - t0).collect();
             let end = stations.last().copied().unwrap_or(0.0);
             return TimedPath {
                 positions,

@@ -49,6 +49,41 @@ struct Channels {
     slip: u16,
 }
 
+/// rosbag2's YAML of one offered QoS profile: reliable, keep-all history, the given
+/// durability (1 transient local, 2 volatile), no deadline, lifespan or lease.
+fn qos_profile(durability: u8) -> String {
+    let never = "\n    sec: 2147483647\n    nsec: 4294967295";
+    format!(
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n  \
+         deadline:{never}\n  lifespan:{never}\n  liveliness: 1\n  \
+         liveliness_lease_duration:{never}\n  avoid_ros_namespace_conventions: false"
+    )
+}
+
+/// A wheel joint's angle, unwrapped across samples.
+#[derive(Debug, Clone, Copy, Default)]
+struct WheelAngle {
+    /// The angle so far (rad), about the drive axis.
+    total: f64,
+    /// The time (s) and spin rate (rad/s) of the last sample.
+    t: f64,
+    spin: f64,
+}
+
+impl WheelAngle {
+    /// Takes the pose's reading `wrapped` (the angle mod 2π) at time t with spin rate `spin`:
+    /// the turn since the last sample is predicted from the spin rates (trapezoid rule) and
+    /// the reading settles its remainder, so that a wheel turning more than π between
+    /// samples (a low `record.rate`) is followed.
+    fn update(&mut self, wrapped: f64, t: f64, spin: f64) -> f64 {
+        let predicted = self.total + 0.5 * (self.spin + spin) * (t - self.t);
+        self.total = predicted + crate::trajectory::wrap_angle(wrapped - predicted);
+        self.t = t;
+        self.spin = spin;
+        self.total
+    }
+}
+
 /// Writes a run's samples as a ROS 2 bag.
 pub struct McapRecorder {
     writer: mcap::Writer<BufWriter<File>>,
@@ -60,9 +95,9 @@ pub struct McapRecorder {
     parents: Vec<Option<usize>>,
     /// Frames whose joint moves (their transforms go to `/tf` at each sample).
     moving: Vec<usize>,
-    /// Per wheel: its frame, and its joint angle so far (unwrapped) and last wrapped reading.
+    /// Per wheel: its frame, and its joint angle so far.
     wheel_frames: [usize; 2],
-    wheel_angle: [(f64, f64); 2],
+    wheel_angle: [WheelAngle; 2],
     sequence: u32,
     static_written: bool,
 }
@@ -78,7 +113,12 @@ impl McapRecorder {
         let mut writer = options.create(BufWriter::new(file)).with_context(context)?;
         let mut channel = |topic: &str, kind: &MessageType| -> anyhow::Result<u16> {
             let schema = writer.add_schema(kind.name, "ros2msg", kind.schema().as_bytes())?;
-            Ok(writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?)
+            // The QoS `ros2 bag play` offers the topic with: /tf_static is latched (transient
+            // local), as its subscribers (RViz, tf2 listeners) ask; the rest volatile.
+            let durability = if topic == "/tf_static" { 1 } else { 2 };
+            let metadata =
+                BTreeMap::from([("offered_qos_profiles".to_string(), qos_profile(durability))]);
+            Ok(writer.add_channel(schema, topic, "cdr", &metadata)?)
         };
         let channels = Channels {
             tf_static: channel("/tf_static", &messages::TF_MESSAGE)?,
@@ -94,7 +134,7 @@ impl McapRecorder {
         };
         let parents = model.frame_parents();
         let moving = (0..model.frames.len())
-            .filter(|&i| model.frame_moves(i))
+            .filter(|&i| parents[i].is_some_and(|p| model.frames[p].body != model.frames[i].body))
             .collect();
         let frame_of_body = |body: usize| {
             model
@@ -111,7 +151,7 @@ impl McapRecorder {
                 frame_of_body(model.wheels[0].body),
                 frame_of_body(model.wheels[1].body),
             ],
-            wheel_angle: [(0.0, 0.0); 2],
+            wheel_angle: [WheelAngle::default(); 2],
             model: model.clone(),
             parents,
             moving,
@@ -277,7 +317,13 @@ impl McapRecorder {
 
     fn odometry(&self, sample: &Sample, root: &str, base: &Isometry3<f64>) -> Odometry {
         let m = &sample.measurement;
-        // The twist in the child frame, as REP-105 has it: forward speed and yaw rate.
+        // The twist of the root link, in the heading frame on the ground: Q's (v, lateral)
+        // carried to the root link's origin by the yaw rate, v_root = v_Q + ω ẑ × (r_root − r_Q).
+        // Zero lever for a root link over the axle (robots/twmr.urdf, TurtleBot3).
+        let (s, c) = m.theta.sin_cos();
+        let (dx, dy) = (base.translation.x - m.x, base.translation.y - m.y);
+        let (ahead, left) = (c * dx + s * dy, -s * dx + c * dy);
+        let (forward, lateral) = (m.v - m.omega * left, m.lateral + m.omega * ahead);
         let unknown = Covariance([0.0; 36]);
         Odometry {
             header: self.header(sample.t, ODOM_FRAME),
@@ -292,8 +338,8 @@ impl McapRecorder {
             twist: TwistWithCovariance {
                 twist: Twist {
                     linear: messages::Vector3 {
-                        x: m.v,
-                        y: m.lateral,
+                        x: forward,
+                        y: lateral,
                         z: 0.0,
                     },
                     angular: messages::Vector3 {
@@ -329,11 +375,9 @@ impl McapRecorder {
             let turn = *(at_rest.rotation.inverse() * now.rotation).quaternion();
             let axis = wheel.drive_axis_in_body.into_inner();
             let wrapped = 2.0 * turn.imag().dot(&axis).atan2(turn.w);
-            let (total, last) = &mut self.wheel_angle[i];
-            *total += crate::trajectory::wrap_angle(wrapped - *last);
-            *last = wrapped;
-            position[i] = sign * *total;
-            velocity[i] = sign * sample.measurement.wheels[i].spin_rate;
+            let spin = sample.measurement.wheels[i].spin_rate;
+            position[i] = sign * self.wheel_angle[i].update(wrapped, sample.t, spin);
+            velocity[i] = sign * spin;
             effort[i] = sign * sample.applied_torque[i];
         }
         JointState {
