@@ -370,13 +370,8 @@ impl LinePlot<'_> {
                 });
         }
         if self.series.iter().any(|s| !s.label.is_empty()) || !self.failed.is_empty() {
-            chart
-                .configure_series_labels()
+            pen.legend(&mut chart.configure_series_labels())
                 .position(corner)
-                .background_style(WHITE.mix(0.8))
-                .label_font(pen.font(13.0))
-                .legend_area_size(pen.px(30.0))
-                .border_style(BLACK)
                 .draw()
                 .map_err(&error)?;
         }
@@ -394,6 +389,18 @@ struct Pen<'a> {
 }
 
 impl Pen<'_> {
+    /// Every plot's legend style: a white box with a black border, its labels at 13 pt.
+    fn legend<'b, 'c, DB: DrawingBackend + 'b, CT: plotters::coord::CoordTranslate>(
+        &self,
+        labels: &'c mut plotters::chart::SeriesLabelStyle<'b, 'c, DB, CT>,
+    ) -> &'c mut plotters::chart::SeriesLabelStyle<'b, 'c, DB, CT> {
+        labels
+            .background_style(WHITE.mix(0.8))
+            .label_font(self.font(13.0))
+            .legend_area_size(self.px(30.0))
+            .border_style(BLACK)
+    }
+
     /// `v` pixels at the plot's scale.
     fn px(&self, v: f64) -> u32 {
         (v * self.scale).round() as u32

@@ -101,12 +101,7 @@ fn draw_categories<DB: DrawingBackend>(
             .label(s.label.clone())
             .legend(move |(x, y)| Circle::new((x + legend_x, y), dot, color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .label_font(pen.font(13.0))
-        .legend_area_size(pen.px(30.0))
-        .border_style(BLACK)
+    pen.legend(&mut chart.configure_series_labels())
         .draw()
         .map_err(&error)?;
     root.present().map_err(&error)?;

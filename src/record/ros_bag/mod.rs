@@ -60,6 +60,45 @@ fn qos_profile(durability: u8) -> String {
     )
 }
 
+/// A wheel joint as `/joint_states` reports it, what does not change made once.
+#[derive(Debug, Clone, Copy)]
+struct WheelJoint {
+    /// Its child link's index in the model's frames.
+    frame: usize,
+    /// The child link's rotation against its parent at the zero joint angle.
+    rest: UnitQuaternion<f64>,
+    /// The drive axis in the child link's frame (positive rolls forward).
+    axis: Vector3<f64>,
+    /// +1 where the URDF's joint axis is the drive axis, −1 where it points the other way.
+    sign: f64,
+    angle: WheelAngle,
+}
+
+impl WheelJoint {
+    /// Wheel `i` of `model`, `parents` its frames' parents.
+    fn of(model: &RobotModel, parents: &[Option<usize>], i: usize) -> Self {
+        let wheel = &model.wheels[i];
+        let frame = (model.frames.iter())
+            .position(|f| f.body == wheel.body)
+            .unwrap_or(0);
+        let link = &model.frames[frame];
+        let body = |b: usize| model.bodies[b].pose_in_chassis;
+        let rest = parents[frame].map_or(Isometry3::identity(), |p| {
+            let parent = &model.frames[p];
+            (body(parent.body) * parent.pose_in_body).inverse()
+                * body(link.body)
+                * link.pose_in_body
+        });
+        WheelJoint {
+            frame,
+            rest: rest.rotation,
+            axis: wheel.drive_axis_in_body.into_inner(),
+            sign: link.axis.dot(&wheel.drive_axis_in_body).signum(),
+            angle: WheelAngle::default(),
+        }
+    }
+}
+
 /// A wheel joint's angle, unwrapped across samples.
 #[derive(Debug, Clone, Copy, Default)]
 struct WheelAngle {
@@ -95,9 +134,8 @@ pub struct McapRecorder {
     parents: Vec<Option<usize>>,
     /// Frames whose joint moves (their transforms go to `/tf` at each sample).
     moving: Vec<usize>,
-    /// Per wheel: its frame, and its joint angle so far.
-    wheel_frames: [usize; 2],
-    wheel_angle: [WheelAngle; 2],
+    /// The wheel joints, `[right, left]`.
+    wheels: [WheelJoint; 2],
     sequence: u32,
     static_written: bool,
 }
@@ -136,22 +174,12 @@ impl McapRecorder {
         let moving = (0..model.frames.len())
             .filter(|&i| parents[i].is_some_and(|p| model.frames[p].body != model.frames[i].body))
             .collect();
-        let frame_of_body = |body: usize| {
-            model
-                .frames
-                .iter()
-                .position(|f| f.body == body)
-                .unwrap_or(0)
-        };
+        let wheels = [0, 1].map(|i| WheelJoint::of(model, &parents, i));
         Ok(McapRecorder {
             writer,
             name: name.to_path_buf(),
             channels,
-            wheel_frames: [
-                frame_of_body(model.wheels[0].body),
-                frame_of_body(model.wheels[1].body),
-            ],
-            wheel_angle: [WheelAngle::default(); 2],
+            wheels,
             model: model.clone(),
             parents,
             moving,
@@ -358,27 +386,15 @@ impl McapRecorder {
         let mut position = [0.0; 2];
         let mut velocity = [0.0; 2];
         let mut effort = [0.0; 2];
-        for i in 0..2 {
-            let wheel = &self.model.wheels[i];
-            let f = self.wheel_frames[i];
-            let frame = &self.model.frames[f];
-            // URDF axis against the drive axis (positive rolls forward): ±1.
-            let sign = frame.axis.dot(&wheel.drive_axis_in_body).signum();
-            let at_rest = self.parents[f].map_or(Isometry3::identity(), |p| {
-                let parent = &self.model.frames[p];
-                let body = |b: usize| self.model.bodies[b].pose_in_chassis;
-                (body(parent.body) * parent.pose_in_body).inverse()
-                    * body(frame.body)
-                    * frame.pose_in_body
-            });
+        for (i, wheel) in self.wheels.iter_mut().enumerate() {
+            let f = wheel.frame;
             let now = self.parents[f].map_or(frames[f], |p| frames[p].inverse() * frames[f]);
-            let turn = *(at_rest.rotation.inverse() * now.rotation).quaternion();
-            let axis = wheel.drive_axis_in_body.into_inner();
-            let wrapped = 2.0 * turn.imag().dot(&axis).atan2(turn.w);
+            let turn = *(wheel.rest.inverse() * now.rotation).quaternion();
+            let wrapped = 2.0 * turn.imag().dot(&wheel.axis).atan2(turn.w);
             let spin = sample.measurement.wheels[i].spin_rate;
-            position[i] = sign * self.wheel_angle[i].update(wrapped, sample.t, spin);
-            velocity[i] = sign * spin;
-            effort[i] = sign * sample.applied_torque[i];
+            position[i] = wheel.sign * wheel.angle.update(wrapped, sample.t, spin);
+            velocity[i] = wheel.sign * spin;
+            effort[i] = wheel.sign * sample.applied_torque[i];
         }
         JointState {
             header: self.header(sample.t, ""),
