@@ -170,6 +170,23 @@ fn a_run_writes_a_ros2_bag_of_every_sample() {
         );
     }
     assert_eq!(topics.len(), 8, "{topics:?}");
+    // /tf_static is latched (transient local) for ros2 bag play, the others volatile.
+    let bytes = std::fs::read(&bag).expect("read the bag");
+    let durability = |topic: &str| {
+        let message = mcap::MessageStream::new(&bytes)
+            .expect("an MCAP file")
+            .map(|m| m.expect("a message"))
+            .find(|m| m.channel.topic == topic)
+            .expect("the topic");
+        let qos = message
+            .channel
+            .metadata
+            .get("offered_qos_profiles")
+            .cloned();
+        qos.unwrap_or_default()
+    };
+    assert!(durability("/tf_static").contains("durability: 1"));
+    assert!(durability("/odom").contains("durability: 2"));
     // A run without --mcap writes none, and one that does replaces it.
     let dir = bag.parent().expect("folder").to_path_buf();
     let again = run_in(&scene, &dir);
@@ -188,27 +205,27 @@ struct JointState {
     effort: Vec<f64>,
 }
 
-#[test]
-fn joint_angles_follow_a_wheel_that_turns_more_than_half_a_turn_between_samples() {
-    // At 2 Hz the wheels (15.7 rad/s on the circle) turn 7.9 rad from sample to sample.
-    let scene = common::scene(
-        "scenes/circle_on_path.toml",
-        &["duration=10", "record.rate=2.0"],
-    );
+/// How far the left wheel's `/joint_states` angle moves over a run of `scene` with a bag
+/// (the start may place a wheel at any angle), and the integral of its spin rate (CSV,
+/// trapezoids).
+fn joint_angle_and_spin_integral(scene: &twmr_sim::scene::Scene) -> (f64, f64) {
     let options = RunOptions {
         mcap: true,
         rrd: false,
         ..RunOptions::default()
     };
-    let (report, _out) = common::run_with_outputs(&scene, options);
+    let (report, _out) = common::run_with_outputs(scene, options);
     let bytes = std::fs::read(report.mcap_path.expect("a bag")).expect("read");
-    let last: JointState = mcap::MessageStream::new(&bytes)
+    let angles: Vec<f64> = mcap::MessageStream::new(&bytes)
         .expect("an MCAP file")
         .map(|m| m.expect("a message"))
         .filter(|m| m.channel.topic == "/joint_states")
-        .map(|m| cdr::deserialize(&m.data).expect("a JointState"))
-        .last()
-        .expect("joint states");
+        .map(|m| {
+            cdr::deserialize::<JointState>(&m.data)
+                .expect("a JointState")
+                .position[1]
+        })
+        .collect();
     let csv = report.csv_path.expect("csv");
     let (t, spin) = (
         common::csv_column(&csv, "t [s]"),
@@ -217,11 +234,32 @@ fn joint_angles_follow_a_wheel_that_turns_more_than_half_a_turn_between_samples(
     let integral: f64 = (1..t.len())
         .map(|k| 0.5 * (spin[k] + spin[k - 1]) * (t[k] - t[k - 1]))
         .sum();
+    (angles[angles.len() - 1] - angles[0], integral)
+}
+
+#[test]
+fn joint_angles_follow_a_wheel_that_turns_more_than_half_a_turn_between_samples() {
+    // At 2 Hz the wheels (15.7 rad/s on the circle) turn 7.9 rad from sample to sample.
+    let scene = common::scene(
+        "scenes/circle_on_path.toml",
+        &["duration=10", "record.rate=2.0"],
+    );
+    let (angle, integral) = joint_angle_and_spin_integral(&scene);
     assert!(integral > 150.0, "{integral}");
     assert!(
-        (last.position[1] - integral).abs() < 0.01 * integral,
-        "joint angle {} against the spin rate's integral {integral}",
-        last.position[1]
+        (angle - integral).abs() < 0.01 * integral,
+        "joint angle {angle} against the spin rate's integral {integral}"
+    );
+    // A Burger's wheel joints are turned against base_link (rpy -1.57 0 0): the angle is
+    // about the joint's own axis from its rest, not the link's frame.
+    let dir = common::temp_dir("burger-joints");
+    let mut burger = burger_scene(&dir, "", 10.0);
+    burger.record.rate = 10.0;
+    let (angle, integral) = joint_angle_and_spin_integral(&burger);
+    assert!(integral > 30.0, "{integral}");
+    assert!(
+        (angle - integral).abs() < 0.01 * integral,
+        "Burger: joint angle {angle} against the spin rate's integral {integral}"
     );
 }
 
